@@ -1,0 +1,99 @@
+// Loop: gaplessd's fixed-rate cycle. One thread; absolute deadlines (deadline += period); each
+// cycle gets its scheduled time, polls the source for up to max_frames_per_cycle frames (older
+// backlog is dropped and counted), runs the processor on each, publishes, drives the LEDs and
+// kicks the watchdog. Measures everything, prints nothing. A missed deadline is counted and
+// the schedule resynchronised to the next period boundary, never caught up by bursting.
+// Callers: gaplessd's main (Linux HAL), the host simulator and loop tests (sim HAL).
+// Cost: bounded by max_frames_per_cycle x processor cost; no heap after construction.
+#pragma once
+
+#include <cstdint>
+
+#include "core/histogram.hpp"
+#include "core/types.hpp"
+#include "hal/clock.hpp"
+#include "hal/frame_sink.hpp"
+#include "hal/frame_source.hpp"
+#include "hal/status_output.hpp"
+#include "hal/watchdog.hpp"
+
+namespace firmware {
+
+/// What the loop runs on each frame: the engine, or a simpler labeler.
+class FrameProcessor {
+ public:
+  FrameProcessor() = default;
+  FrameProcessor(const FrameProcessor&) = delete;
+  FrameProcessor& operator=(const FrameProcessor&) = delete;
+  virtual ~FrameProcessor() = default;
+  virtual void process(const core::PointFrame& in, core::MarkerFrame& out) noexcept = 0;
+};
+
+struct LoopConfig {
+  std::uint64_t period_us = 5000;  // 200 Hz
+  std::uint32_t max_frames_per_cycle = 4;
+  std::uint64_t input_timeout_us = 250'000;  // silence longer than this = input lost
+  std::uint64_t heartbeat_half_period_us = 250'000;
+  std::uint64_t budget_process_us = 2000;  // per cycle, all frames together
+  std::uint64_t fault_hold_us = 1'000'000;  // fault LED stays lit this long after an event
+};
+
+struct LoopStats {
+  std::uint64_t cycles = 0;
+  std::uint64_t frames_in = 0;
+  std::uint64_t frames_processed = 0;
+  std::uint64_t frames_dropped_backlog = 0;  // beyond max_frames_per_cycle
+  std::uint64_t frames_missing = 0;          // gaps in the frame numbers
+  std::uint64_t frames_out_of_order = 0;
+  std::uint64_t publish_failures = 0;
+  std::uint64_t overruns = 0;          // processing exceeded its budget
+  std::uint64_t missed_deadlines = 0;  // a cycle ended after the next deadline
+  std::uint64_t input_lost_events = 0;
+  bool input_lost = true;  // until the first frame arrives
+  core::LogHistogram wake_late_us;
+  core::LogHistogram process_us;
+  core::LogHistogram cycle_us;
+};
+
+class Loop {
+ public:
+  Loop(hal::Clock& clock, hal::FrameSource& source, hal::FrameSink& sink,
+       hal::StatusOutput& status, hal::Watchdog& watchdog, FrameProcessor& processor,
+       const LoopConfig& config) noexcept;
+
+  /// Runs `cycles` cycles (0 = until request_stop), sleeping to each absolute deadline.
+  void run(std::uint64_t cycles) noexcept;
+  /// One cycle at its scheduled time (exposed for tests).
+  void cycle(std::uint64_t scheduled_us) noexcept;
+  /// Safe from another thread or a signal handler.
+  void request_stop() noexcept { stop_ = true; }
+
+  [[nodiscard]] const LoopStats& stats() const noexcept { return stats_; }
+  [[nodiscard]] const hal::StatusLevels& levels() const noexcept { return levels_; }
+  [[nodiscard]] const core::MarkerFrame& last_output() const noexcept { return out_; }
+
+ private:
+  void update_levels(std::uint64_t now_us) noexcept;
+
+  hal::Clock& clock_;
+  hal::FrameSource& source_;
+  hal::FrameSink& sink_;
+  hal::StatusOutput& status_;
+  hal::Watchdog& watchdog_;
+  FrameProcessor& processor_;
+  LoopConfig config_;
+  LoopStats stats_;
+  hal::StatusLevels levels_;
+  core::PointFrame in_;
+  core::MarkerFrame out_;
+  std::uint64_t last_frame_number_ = 0;
+  std::uint64_t last_input_us_ = 0;
+  std::uint64_t last_fault_us_ = 0;
+  std::uint64_t faults_seen_ = 0;  // overruns + missed deadlines at the last cycle
+  bool fault_ever_ = false;
+  bool have_frame_ = false;
+  bool processed_this_cycle_ = false;
+  volatile bool stop_ = false;
+};
+
+}  // namespace firmware

@@ -1,0 +1,113 @@
+#include "firmware/loop.hpp"
+
+namespace firmware {
+
+Loop::Loop(hal::Clock& clock, hal::FrameSource& source, hal::FrameSink& sink,
+           hal::StatusOutput& status, hal::Watchdog& watchdog, FrameProcessor& processor,
+           const LoopConfig& config) noexcept
+    : clock_(clock),
+      source_(source),
+      sink_(sink),
+      status_(status),
+      watchdog_(watchdog),
+      processor_(processor),
+      config_(config) {}
+
+void Loop::run(std::uint64_t cycles) noexcept {
+  std::uint64_t deadline = clock_.now_us() + config_.period_us;
+  for (std::uint64_t n = 0; (cycles == 0 || n < cycles) && !stop_; ++n) {
+    (void)clock_.sleep_until(deadline);
+    cycle(deadline);
+    const std::uint64_t end = clock_.now_us();
+    deadline += config_.period_us;
+    if (end > deadline) {
+      // Missed: skip to the first boundary still ahead; never burst to catch up.
+      ++stats_.missed_deadlines;
+      const std::uint64_t behind = end - deadline;
+      deadline += (behind / config_.period_us + 1) * config_.period_us;
+    }
+  }
+}
+
+void Loop::cycle(std::uint64_t scheduled_us) noexcept {
+  const std::uint64_t start = clock_.now_us();
+  stats_.wake_late_us.add(start > scheduled_us ? start - scheduled_us : 0);
+  ++stats_.cycles;
+
+  processed_this_cycle_ = false;
+  std::uint32_t taken = 0;
+  while (source_.poll(in_) == core::Status::kOk) {
+    ++stats_.frames_in;
+    last_input_us_ = start;
+    if (stats_.input_lost) {
+      stats_.input_lost = false;
+    }
+    if (have_frame_) {
+      if (in_.frame_number <= last_frame_number_) {
+        ++stats_.frames_out_of_order;
+        continue;
+      }
+      stats_.frames_missing += in_.frame_number - last_frame_number_ - 1;
+    }
+    have_frame_ = true;
+    last_frame_number_ = in_.frame_number;
+    if (taken == config_.max_frames_per_cycle) {
+      // Backlog beyond the bound: this frame is dropped, and the newest frames are kept by
+      // continuing to drain; the count tells how many were not processed.
+      ++stats_.frames_dropped_backlog;
+      continue;
+    }
+    ++taken;
+    processor_.process(in_, out_);
+    ++stats_.frames_processed;
+    processed_this_cycle_ = true;
+    if (sink_.publish(out_) != core::Status::kOk) {
+      ++stats_.publish_failures;
+    }
+  }
+  const std::uint64_t after_process = clock_.now_us();
+  const std::uint64_t process_time = after_process - start;
+  stats_.process_us.add(process_time);
+  if (process_time > config_.budget_process_us) {
+    ++stats_.overruns;
+  }
+
+  if (!stats_.input_lost && start - last_input_us_ > config_.input_timeout_us) {
+    stats_.input_lost = true;
+    ++stats_.input_lost_events;
+  }
+  update_levels(scheduled_us);
+  (void)status_.show(levels_);
+  (void)watchdog_.kick();
+  stats_.cycle_us.add(clock_.now_us() - start);
+}
+
+void Loop::update_levels(std::uint64_t now_us) noexcept {
+  const bool healthy = !stats_.input_lost;
+  const std::uint64_t phase = now_us / config_.heartbeat_half_period_us;
+  levels_.heartbeat = healthy && (phase % 2U == 0U);
+  const core::Health h = stats_.input_lost ? core::Health::kLost : out_.health;
+  switch (h) {
+    case core::Health::kAllMeasured:
+      levels_.tracking = true;
+      break;
+    case core::Health::kSomePredicted:
+    case core::Health::kDegraded:
+      levels_.tracking = (phase % 2U == 0U);
+      break;
+    case core::Health::kLost:
+      levels_.tracking = false;
+      break;
+  }
+  const std::uint64_t faults = stats_.overruns + stats_.missed_deadlines;
+  if (faults != faults_seen_) {
+    faults_seen_ = faults;
+    last_fault_us_ = now_us;
+    fault_ever_ = true;
+  }
+  const bool recent_fault = fault_ever_ && now_us - last_fault_us_ < config_.fault_hold_us;
+  levels_.fault = stats_.input_lost || recent_fault;
+  levels_.frame_pulse = processed_this_cycle_;
+}
+
+}  // namespace firmware

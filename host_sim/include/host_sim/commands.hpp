@@ -1,0 +1,11 @@
+// The `gapless` subcommands. Each add_*_command registers itself on the CLI11 app; its callback
+// stores the process exit code in `exit_code`. Callers: host_sim/main.cpp only.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace host_sim {
+
+void add_demo_command(CLI::App& app, int& exit_code);
+
+}  // namespace host_sim

@@ -1,0 +1,52 @@
+# The test suite. Catch2 2.13 (Debian) through CTest; every binary also runs for arm64 under qemu
+# (the toolchain's CMAKE_CROSSCOMPILING_EMULATOR).
+find_package(Catch2 2.13 REQUIRED)
+
+# Shared mains, compiled once.
+add_library(test_main OBJECT support/catch_main.cpp)
+target_link_libraries(test_main PUBLIC Catch2::Catch2)
+add_library(test_data_main OBJECT support/data_main.cpp support/data_dir.cpp)
+target_include_directories(test_data_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(test_data_main PUBLIC Catch2::Catch2 PRIVATE gapless_warnings)
+target_compile_definitions(test_data_main PRIVATE GAPLESS_DATA_DIR="${GAPLESS_DATA_DIR}")
+
+# Allocation-counting harness: replaces operator new/delete and wraps malloc/calloc/realloc.
+add_library(alloc_counter OBJECT support/alloc_counter.cpp)
+target_include_directories(alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(alloc_counter PRIVATE gapless_warnings)
+target_link_options(alloc_counter INTERFACE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
+
+# gapless_add_test(NAME SOURCES a.cpp b.cpp LIBS core ... [REAL_DATA] [ALLOC] [LABELS l...])
+#   REAL_DATA: needs ../shared/data (or GAPLESS_DATA); skipped with a message when absent,
+#              a failure when GAPLESS_REQUIRE_DATA=1 (CI).
+#   ALLOC:     links the allocation-counting harness.
+function(gapless_add_test name)
+  cmake_parse_arguments(T "REAL_DATA;ALLOC" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} Catch2::Catch2 gapless_warnings)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  if(T_REAL_DATA)
+    target_link_libraries(${name} PRIVATE test_data_main)
+  else()
+    target_link_libraries(${name} PRIVATE test_main)
+  endif()
+  if(T_ALLOC)
+    target_link_libraries(${name} PRIVATE alloc_counter)
+  endif()
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77
+    ENVIRONMENT "GAPLESS_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  if(T_TIMEOUT)
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${T_TIMEOUT})
+  endif()
+  if(T_LABELS)
+    set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
+  endif()
+endfunction()
+
+add_subdirectory(heap_gate)
+add_subdirectory(support)
+add_subdirectory(core)
+add_subdirectory(hal)
+add_subdirectory(firmware)
+add_subdirectory(host_sim)
