@@ -17,6 +17,12 @@ if(GAPLESS_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(GAPLESS_FUZZ)
+  # Everything instrumented for coverage and sanitizers; only fuzz targets link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Where tests look for the shared real recordings (GAPLESS_DATA in the environment overrides it).
 set(GAPLESS_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of real recordings for tests")
 
