@@ -99,7 +99,8 @@ int main(int argc, char** argv) {
   std::printf(
       "gaplessd self-test: cycles=%llu missed_deadlines=%llu overruns=%llu input_lost=%s "
       "wake_late_p99<=%lluus wake_late_max=%lluus\n",
-      static_cast<unsigned long long>(s.cycles), static_cast<unsigned long long>(s.missed_deadlines),
+      static_cast<unsigned long long>(s.cycles),
+      static_cast<unsigned long long>(s.missed_deadlines),
       static_cast<unsigned long long>(s.overruns), s.input_lost ? "yes" : "no",
       static_cast<unsigned long long>(s.wake_late_us.quantile_upper_bound(0.99)),
       static_cast<unsigned long long>(s.wake_late_us.max()));

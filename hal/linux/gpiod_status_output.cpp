@@ -35,7 +35,9 @@ gpiod_chip* open_chip(const std::string& spec) {
 
 }  // namespace
 
-GpiodStatusOutput::~GpiodStatusOutput() { close(); }
+GpiodStatusOutput::~GpiodStatusOutput() {
+  close();
+}
 
 core::Status GpiodStatusOutput::open(const GpioConfig& config, std::string& error) {
   close();
@@ -51,8 +53,8 @@ core::Status GpiodStatusOutput::open(const GpioConfig& config, std::string& erro
   }
   chip_ = open_chip(config.chip);
   if (chip_ == nullptr) {
-    error = "gpio: cannot open chip '" + config.chip + "' (by path, name or label): " +
-            std::strerror(errno);
+    error = "gpio: cannot open chip '" + config.chip +
+            "' (by path, name or label): " + std::strerror(errno);
     return core::Status::kIoError;
   }
   for (std::size_t i = 0; i < wanted.size(); ++i) {

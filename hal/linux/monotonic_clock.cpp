@@ -17,7 +17,9 @@ std::uint64_t raw_ns() noexcept {
 
 MonotonicClock::MonotonicClock() noexcept : epoch_ns_(raw_ns()) {}
 
-std::uint64_t MonotonicClock::now_us() noexcept { return (raw_ns() - epoch_ns_) / 1000U; }
+std::uint64_t MonotonicClock::now_us() noexcept {
+  return (raw_ns() - epoch_ns_) / 1000U;
+}
 
 core::Status MonotonicClock::sleep_until(std::uint64_t deadline_us) noexcept {
   const std::uint64_t abs_ns = epoch_ns_ + deadline_us * 1000U;

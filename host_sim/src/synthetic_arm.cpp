@@ -11,13 +11,14 @@ constexpr double kPi = 3.14159265358979323846;
 
 // Segment-local marker positions (mm). Upper arm: origin at the shoulder marker, the humerus
 // axis along -z to the elbow 300 mm below; UA sits where it is 144.0 mm from S and 222.3 mm
-// from E. Forearm: origin at the elbow marker, axis along -z; wrist triangle around z = -230.
+// from E. Forearm: origin at the elbow marker, axis along -z; wrist triangle around z = -230 (TW at
+// -229.2 so that E-TW is 232.6).
 struct Layout {
   Eigen::Vector3d s{0.0, 0.0, 0.0};
   Eigen::Vector3d ua{101.4, 0.0, -102.2};
   Eigen::Vector3d e_upper{0.0, 0.0, -300.0};
   Eigen::Vector3d iw{-43.4, 0.0, -239.1};
-  Eigen::Vector3d tw{-0.5, 39.5, -230.0};
+  Eigen::Vector3d tw{-0.5, 39.5, -229.2};
   Eigen::Vector3d ow{43.4, 0.0, -221.7};
 };
 
@@ -45,14 +46,12 @@ Recording make_synthetic_arm(const SyntheticArmOptions& o) {
     const double abd = 0.4 + 0.3 * std::sin(2 * kPi * 0.3 * t + 0.5);
     const double elbow = 0.8 + 0.7 * std::sin(2 * kPi * 0.7 * t + 1.0);
     const double pron = 0.6 * std::sin(2 * kPi * 0.4 * t);
-    const Eigen::Matrix3d r_upper =
-        (Eigen::AngleAxisd(flex, Eigen::Vector3d::UnitY()) *
-         Eigen::AngleAxisd(abd, Eigen::Vector3d::UnitX()))
-            .toRotationMatrix();
-    const Eigen::Matrix3d r_fore =
-        r_upper * (Eigen::AngleAxisd(elbow, Eigen::Vector3d::UnitY()) *
-                   Eigen::AngleAxisd(pron, Eigen::Vector3d::UnitZ()))
-                      .toRotationMatrix();
+    const Eigen::Matrix3d r_upper = (Eigen::AngleAxisd(flex, Eigen::Vector3d::UnitY()) *
+                                     Eigen::AngleAxisd(abd, Eigen::Vector3d::UnitX()))
+                                        .toRotationMatrix();
+    const Eigen::Matrix3d r_fore = r_upper * (Eigen::AngleAxisd(elbow, Eigen::Vector3d::UnitY()) *
+                                              Eigen::AngleAxisd(pron, Eigen::Vector3d::UnitZ()))
+                                                 .toRotationMatrix();
     const Eigen::Vector3d elbow_pos = shoulder + r_upper * L.e_upper;
     const Eigen::Vector3d p[6] = {shoulder,
                                   shoulder + r_upper * L.ua,

@@ -13,7 +13,8 @@ namespace {
 
 class Labeler final : public firmware::FrameProcessor {
  public:
-  explicit Labeler(hal::sim::VirtualClock& c, std::uint64_t cost_us = 0) : clock_(c), cost_(cost_us) {
+  explicit Labeler(hal::sim::VirtualClock& c, std::uint64_t cost_us = 0)
+      : clock_(c), cost_(cost_us) {
     (void)l_.configure(1);
   }
   void process(const core::PointFrame& in, core::MarkerFrame& out) noexcept override {
@@ -57,8 +58,16 @@ TEST_CASE("loop processes 0, 1 or several frames per tick, bounded, counting the
   Rig rig;
   // Cycle deadlines at 5000, 10000, ... Frame 1 before the first, none for the second,
   // frames 2..4 before the third, frames 5..10 (six) before the fourth.
-  rig.load({{100, 1}, {9000, 2}, {9100, 3}, {9200, 4}, {14000, 5}, {14001, 6}, {14002, 7},
-            {14003, 8}, {14004, 9}, {14005, 10}});
+  rig.load({{100, 1},
+            {9000, 2},
+            {9100, 3},
+            {9200, 4},
+            {14000, 5},
+            {14001, 6},
+            {14002, 7},
+            {14003, 8},
+            {14004, 9},
+            {14005, 10}});
   firmware::LoopConfig cfg;
   cfg.max_frames_per_cycle = 4;
   firmware::Loop loop(rig.clock, rig.source, rig.sink, rig.leds, rig.watchdog, rig.proc, cfg);
@@ -115,9 +124,13 @@ TEST_CASE("a slow step overruns, misses deadlines and the schedule resynchronise
   const auto& s = loop.stats();
   CHECK(s.overruns >= 1);
   CHECK(s.missed_deadlines >= 1);
-  // Resync, not burst: the wake-ups after a miss are on period boundaries ahead of "now".
+  // Cycle 1 wakes at 5000 and, while it works, frames 2 and 3 arrive and are drained too: it
+  // ends at 41000. Resync, not burst: the next wake-up is 45000 (the first boundary ahead), not
+  // 10000, 15000, ... in quick succession; cycle 3 is at 50000.
   CHECK(s.cycles == 3);
-  CHECK(rig.clock.now_us() % 5000 == 12000 % 5000);
+  CHECK(s.frames_processed == 3);
+  CHECK(s.missed_deadlines == 1);
+  CHECK(rig.clock.now_us() == 50000);
   CHECK(loop.levels().fault);
 }
 

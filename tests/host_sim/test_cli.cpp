@@ -1,10 +1,10 @@
 // Runs the real `gapless` binary (path from GAPLESS_BIN, set by CTest).
-#include <catch2/catch.hpp>
+#include <sys/wait.h>
 #include <array>
+#include <catch2/catch.hpp>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
-#include <sys/wait.h>
 
 namespace {
 struct Run {

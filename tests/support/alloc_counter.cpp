@@ -57,7 +57,9 @@ std::uint64_t disarm() noexcept {
   return g_count.load(std::memory_order_relaxed);
 }
 
-std::uint64_t count() noexcept { return g_count.load(std::memory_order_relaxed); }
+std::uint64_t count() noexcept {
+  return g_count.load(std::memory_order_relaxed);
+}
 
 }  // namespace alloc_counter
 
@@ -76,8 +78,12 @@ void* __wrap_realloc(void* p, std::size_t size) {
 }
 }
 
-void* operator new(std::size_t size) { return counted_new(size); }
-void* operator new[](std::size_t size) { return counted_new(size); }
+void* operator new(std::size_t size) {
+  return counted_new(size);
+}
+void* operator new[](std::size_t size) {
+  return counted_new(size);
+}
 void* operator new(std::size_t size, const std::nothrow_t& /*tag*/) noexcept {
   note();
   return __real_malloc(size == 0 ? 1 : size);
@@ -86,7 +92,9 @@ void* operator new[](std::size_t size, const std::nothrow_t& /*tag*/) noexcept {
   note();
   return __real_malloc(size == 0 ? 1 : size);
 }
-void* operator new(std::size_t size, std::align_val_t al) { return counted_new_aligned(size, al); }
+void* operator new(std::size_t size, std::align_val_t al) {
+  return counted_new_aligned(size, al);
+}
 void* operator new[](std::size_t size, std::align_val_t al) {
   return counted_new_aligned(size, al);
 }
@@ -106,14 +114,30 @@ void* operator new[](std::size_t size, std::align_val_t al,
   }
 }
 
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t /*size*/) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t /*size*/) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t& /*tag*/) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t& /*tag*/) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t /*al*/) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t /*al*/) noexcept { std::free(p); }
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t /*size*/) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::size_t /*size*/) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, const std::nothrow_t& /*tag*/) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, const std::nothrow_t& /*tag*/) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::align_val_t /*al*/) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::align_val_t /*al*/) noexcept {
+  std::free(p);
+}
 void operator delete(void* p, std::size_t /*size*/, std::align_val_t /*al*/) noexcept {
   std::free(p);
 }

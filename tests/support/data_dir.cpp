@@ -11,6 +11,8 @@ std::string data_dir() {
   return GAPLESS_DATA_DIR;
 }
 
-std::string data_path(const std::string& relative) { return data_dir() + "/" + relative; }
+std::string data_path(const std::string& relative) {
+  return data_dir() + "/" + relative;
+}
 
 }  // namespace test_support

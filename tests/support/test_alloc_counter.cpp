@@ -26,13 +26,24 @@ TEST_CASE("alloc counter catches a dynamic Eigen matrix (malloc, not operator ne
   CHECK(s == s);
 }
 
+// Stores a pointer where the optimiser must assume it is read, so an unused malloc/free pair is
+// not elided.
+static void* volatile g_escape = nullptr;
+
 TEST_CASE("alloc counter catches malloc, calloc, realloc and make_unique") {
   alloc_counter::arm();
   void* a = std::malloc(32);
+  const auto after_malloc = alloc_counter::count();
   void* b = std::calloc(4, 8);
+  g_escape = b;
+  const auto after_calloc = alloc_counter::count();
   a = std::realloc(a, 64);
+  const auto after_realloc = alloc_counter::count();
   auto u = std::make_unique<int[]>(10);
   const auto n = alloc_counter::disarm();
+  CHECK(after_malloc == 1);
+  CHECK(after_calloc == 2);
+  CHECK(after_realloc == 3);
   std::free(a);
   std::free(b);
   CHECK(n == 4);

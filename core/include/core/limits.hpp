@@ -1,5 +1,5 @@
-// Compile-time capacities of the real-time path. Overflow means drop, count and report, never growth.
-// Callers: every fixed-size container of core, hal and firmware.
+// Compile-time capacities of the real-time path. Overflow means drop, count and report, never
+// growth. Callers: every fixed-size container of core, hal and firmware.
 #pragma once
 
 #include <cstddef>

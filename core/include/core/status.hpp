@@ -23,6 +23,8 @@ enum class Status : std::uint8_t {
 /// Short stable name for logs and stats ("ok", "no_data", ...). Never null.
 [[nodiscard]] const char* to_string(Status s) noexcept;
 
-[[nodiscard]] constexpr bool ok(Status s) noexcept { return s == Status::kOk; }
+[[nodiscard]] constexpr bool ok(Status s) noexcept {
+  return s == Status::kOk;
+}
 
 }  // namespace core

@@ -34,7 +34,7 @@ struct LoopConfig {
   std::uint32_t max_frames_per_cycle = 4;
   std::uint64_t input_timeout_us = 250'000;  // silence longer than this = input lost
   std::uint64_t heartbeat_half_period_us = 250'000;
-  std::uint64_t budget_process_us = 2000;  // per cycle, all frames together
+  std::uint64_t budget_process_us = 2000;   // per cycle, all frames together
   std::uint64_t fault_hold_us = 1'000'000;  // fault LED stays lit this long after an event
 };
 
@@ -57,9 +57,8 @@ struct LoopStats {
 
 class Loop {
  public:
-  Loop(hal::Clock& clock, hal::FrameSource& source, hal::FrameSink& sink,
-       hal::StatusOutput& status, hal::Watchdog& watchdog, FrameProcessor& processor,
-       const LoopConfig& config) noexcept;
+  Loop(hal::Clock& clock, hal::FrameSource& source, hal::FrameSink& sink, hal::StatusOutput& status,
+       hal::Watchdog& watchdog, FrameProcessor& processor, const LoopConfig& config) noexcept;
 
   /// Runs `cycles` cycles (0 = until request_stop), sleeping to each absolute deadline.
   void run(std::uint64_t cycles) noexcept;

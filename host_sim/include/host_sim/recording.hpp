@@ -23,15 +23,15 @@ enum class SampleState : std::uint8_t {
 struct Recording {
   double rate_hz = 0.0;
   std::int64_t first_frame = 1;
-  std::string units_original = "mm";  // what the file said ("mm", "m", "cm", ...)
-  std::vector<std::string> names;     // one per marker; unlabeled markers e.g. "*12"
+  std::string units_original = "mm";      // what the file said ("mm", "m", "cm", ...)
+  std::vector<std::string> names;         // one per marker; unlabeled markers e.g. "*12"
   std::vector<std::string> descriptions;  // empty or one per marker
 
   // Where it came from, for `gapless info` (empty when unknown).
-  std::string format;     // "c3d", "trc", "vicon-csv", "qualisys-tsv", "csv"
-  std::string processor;  // C3D only: "intel", "dec", "mips"
-  std::string vendor;     // manufacturer/software if the file names it
-  std::string point_encoding;  // C3D only: "int16" or "float"
+  std::string format;                 // "c3d", "trc", "vicon-csv", "qualisys-tsv", "csv"
+  std::string processor;              // C3D only: "intel", "dec", "mips"
+  std::string vendor;                 // manufacturer/software if the file names it
+  std::string point_encoding;         // C3D only: "int16" or "float"
   std::vector<std::string> warnings;  // non-fatal problems met while reading (one line each)
 
   /// Sets the size; all samples missing, residuals -1.
@@ -67,9 +67,9 @@ struct Recording {
   /// Index of a marker by exact name; -1 when absent.
   [[nodiscard]] std::ptrdiff_t find(const std::string& name) const noexcept;
 
-  std::vector<float> xyz_mm;          // frames x markers x 3
-  std::vector<SampleState> states;    // frames x markers
-  std::vector<float> residual_mm;     // frames x markers; < 0 = none reported
+  std::vector<float> xyz_mm;              // frames x markers x 3
+  std::vector<SampleState> states;        // frames x markers
+  std::vector<float> residual_mm;         // frames x markers; < 0 = none reported
   std::vector<std::uint8_t> camera_mask;  // frames x markers; C3D only, 0 elsewhere
 
  private:

@@ -21,7 +21,10 @@ class ReplaySource final : public FrameSource {
   explicit ReplaySource(Clock& clock) noexcept : clock_(clock) {}
 
   /// Configure phase. Frames must be in delivery order.
-  void load(std::vector<Timed> frames) { frames_ = std::move(frames); next_ = 0; }
+  void load(std::vector<Timed> frames) {
+    frames_ = std::move(frames);
+    next_ = 0;
+  }
 
   [[nodiscard]] core::Status poll(core::PointFrame& out) noexcept override;
   [[nodiscard]] SourceCounters counters() const noexcept override { return counters_; }
