@@ -16,6 +16,20 @@ target_include_directories(alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/supp
 target_link_libraries(alloc_counter PRIVATE gapless_warnings)
 target_link_options(alloc_counter INTERFACE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
 
+# Programs that tests run (CLI tests): under cross builds prefixed by the emulator, so a test can
+# run "$GAPLESS_BIN args" through popen() on any build. Set for every gapless_add_test test; a test
+# that sets its own ENVIRONMENT must include ${GAPLESS_TEST_ENV}.
+if(CMAKE_CROSSCOMPILING_EMULATOR)
+  list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " GAPLESS_RUN_PREFIX)
+  string(APPEND GAPLESS_RUN_PREFIX " ")
+else()
+  set(GAPLESS_RUN_PREFIX "")
+endif()
+set(GAPLESS_TEST_ENV
+  "GAPLESS_BIN=${GAPLESS_RUN_PREFIX}$<TARGET_FILE:gapless>"
+  "GAPLESSD_BIN=${GAPLESS_RUN_PREFIX}$<TARGET_FILE:gaplessd>"
+  "GAPLESS_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+
 # gapless_add_test(NAME SOURCES a.cpp b.cpp LIBS core ... [REAL_DATA] [ALLOC] [LABELS l...])
 #   REAL_DATA: needs ../shared/data (or GAPLESS_DATA); skipped with a message when absent,
 #              a failure when GAPLESS_REQUIRE_DATA=1 (CI).
@@ -34,8 +48,7 @@ function(gapless_add_test name)
     target_link_libraries(${name} PRIVATE alloc_counter)
   endif()
   add_test(NAME ${name} COMMAND ${name})
-  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77
-    ENVIRONMENT "GAPLESS_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${GAPLESS_TEST_ENV}")
   if(T_TIMEOUT)
     set_tests_properties(${name} PROPERTIES TIMEOUT ${T_TIMEOUT})
   endif()
