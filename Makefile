@@ -2,6 +2,10 @@
 # CMake preset, builds and runs. JOBS defaults to the number of cores.
 JOBS ?= $(shell nproc)
 GAPLESS := build/host/host_sim/gapless
+# ccache (the presets use it as compiler launcher): hash paths relative to the checkout so that
+# another clone of the same tree hits the same cache.
+export CCACHE_BASEDIR := $(CURDIR)
+export CCACHE_NOHASHDIR := true
 
 .PHONY: all deps build demo test asan-test rpi rpi-test fuzz format check-format bench clean
 
