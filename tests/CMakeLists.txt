@@ -3,9 +3,11 @@
 find_package(Catch2 2.13 REQUIRED)
 
 # Shared mains, compiled once.
-add_library(test_main OBJECT support/catch_main.cpp)
+add_library(test_main OBJECT support/catch_main.cpp support/run_cli.cpp support/data_dir.cpp)
+target_include_directories(test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(test_main PUBLIC Catch2::Catch2)
-add_library(test_data_main OBJECT support/data_main.cpp support/data_dir.cpp)
+target_compile_definitions(test_main PRIVATE GAPLESS_DATA_DIR="${GAPLESS_DATA_DIR}")
+add_library(test_data_main OBJECT support/data_main.cpp support/data_dir.cpp support/run_cli.cpp)
 target_include_directories(test_data_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(test_data_main PUBLIC Catch2::Catch2 PRIVATE gapless_warnings)
 target_compile_definitions(test_data_main PRIVATE GAPLESS_DATA_DIR="${GAPLESS_DATA_DIR}")
