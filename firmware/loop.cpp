@@ -80,6 +80,9 @@ void Loop::cycle(std::uint64_t scheduled_us) noexcept {
   (void)status_.show(levels_);
   (void)watchdog_.kick();
   stats_.cycle_us.add(clock_.now_us() - start);
+  if (observer_ != nullptr) {
+    observer_->on_cycle(*this);
+  }
 }
 
 void Loop::update_levels(std::uint64_t now_us) noexcept {
@@ -99,7 +102,9 @@ void Loop::update_levels(std::uint64_t now_us) noexcept {
       levels_.tracking = false;
       break;
   }
-  const std::uint64_t faults = stats_.overruns + stats_.missed_deadlines;
+  const hal::SourceCounters in = source_.counters();
+  const std::uint64_t faults = stats_.overruns + stats_.missed_deadlines + in.malformed +
+                               in.bad_checksum + in.bad_version + in.ring_overflow;
   if (faults != faults_seen_) {
     faults_seen_ = faults;
     last_fault_us_ = now_us;

@@ -29,6 +29,19 @@ class FrameProcessor {
   virtual void process(const core::PointFrame& in, core::MarkerFrame& out) noexcept = 0;
 };
 
+class Loop;
+
+/// Called by the loop thread at the end of every cycle (e.g. to publish a stats snapshot for
+/// another thread). Must be bounded and must not block or allocate.
+class CycleObserver {
+ public:
+  CycleObserver() = default;
+  CycleObserver(const CycleObserver&) = delete;
+  CycleObserver& operator=(const CycleObserver&) = delete;
+  virtual ~CycleObserver() = default;
+  virtual void on_cycle(const Loop& loop) noexcept = 0;
+};
+
 struct LoopConfig {
   std::uint64_t period_us = 5000;  // 200 Hz
   std::uint32_t max_frames_per_cycle = 4;
@@ -36,6 +49,8 @@ struct LoopConfig {
   std::uint64_t heartbeat_half_period_us = 250'000;
   std::uint64_t budget_process_us = 2000;   // per cycle, all frames together
   std::uint64_t fault_hold_us = 1'000'000;  // fault LED stays lit this long after an event
+  // Fault events: overruns, missed deadlines, and the source's malformed / bad-checksum /
+  // bad-version / ring-overflow counters increasing (bad input recently seen).
 };
 
 struct LoopStats {
@@ -66,6 +81,8 @@ class Loop {
   void cycle(std::uint64_t scheduled_us) noexcept;
   /// Safe from another thread or a signal handler.
   void request_stop() noexcept { stop_ = true; }
+  /// Configure phase; nullptr = none.
+  void set_observer(CycleObserver* observer) noexcept { observer_ = observer; }
 
   [[nodiscard]] const LoopStats& stats() const noexcept { return stats_; }
   [[nodiscard]] const hal::StatusLevels& levels() const noexcept { return levels_; }
@@ -88,7 +105,8 @@ class Loop {
   std::uint64_t last_frame_number_ = 0;
   std::uint64_t last_input_us_ = 0;
   std::uint64_t last_fault_us_ = 0;
-  std::uint64_t faults_seen_ = 0;  // overruns + missed deadlines at the last cycle
+  std::uint64_t faults_seen_ = 0;  // overruns + missed deadlines + bad input at the last cycle
+  CycleObserver* observer_ = nullptr;
   bool fault_ever_ = false;
   bool have_frame_ = false;
   bool processed_this_cycle_ = false;
