@@ -3,7 +3,7 @@
 # sd_notify through a Unix datagram socket.
 gapless_add_test(test_linux_udp SOURCES test_udp.cpp LIBS hal_linux TIMEOUT 120)
 gapless_add_test(test_linux_serial SOURCES test_serial_pty.cpp LIBS hal_linux TIMEOUT 120)
-#gapless_add_test(test_linux_io_loop SOURCES test_io_loop.cpp LIBS gaplessd_lib ALLOC TIMEOUT 300)
+gapless_add_test(test_linux_io_loop SOURCES test_io_loop.cpp LIBS gaplessd_lib ALLOC TIMEOUT 300)
 gapless_add_test(test_linux_sd_notify SOURCES test_sd_notify.cpp LIBS hal_linux hal_sim)
 
 # The GPIO test compiles the real GpiodStatusOutput against libgpiod's header but links a fake of

@@ -61,7 +61,9 @@ void gpiod_chip_close(gpiod_chip* /*chip*/) {
   --state().chips_open;
 }
 
-const char* gpiod_chip_label(gpiod_chip* /*chip*/) { return "pinctrl-bcm2711"; }
+const char* gpiod_chip_label(gpiod_chip* /*chip*/) {
+  return "pinctrl-bcm2711";
+}
 
 gpiod_chip_iter* gpiod_chip_iter_new(void) {
   static gpiod_chip_iter it;
