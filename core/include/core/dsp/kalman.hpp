@@ -11,7 +11,9 @@
 // ((m-1-i)! (m-1-j)! (2m-1-i-j)) with m = order. Measurements z = p + v, v ~ N(0, r^2) with
 // r = measurement_noise_mm. The three coordinates share one covariance (same model, same
 // missing pattern), so the filter keeps one m x m covariance and a m x 3 state.
-// Internally double: float32 loses the small covariance increments at 200 Hz.
+// Internally double, and in frame units (time unit = one frame, so derivative i is in
+// mm / frame^i): float32 loses the small covariance increments at 200 Hz, and seconds would
+// spread the covariance over 12 decades for order 4. The accessors convert to seconds.
 #pragma once
 
 #include <Eigen/Core>
@@ -38,7 +40,7 @@ enum class KalmanOrder : std::uint8_t {
 inline constexpr int kMaxKalmanStates = 4;
 
 using KalmanMatrix = Eigen::Matrix<double, kMaxKalmanStates, kMaxKalmanStates>;
-/// Column c = coordinate (x, y, z); row i = i-th derivative (mm / s^i).
+/// Column c = coordinate (x, y, z); row i = i-th derivative in frame units (mm / frame^i).
 using KalmanState = Eigen::Matrix<double, kMaxKalmanStates, 3>;
 
 struct KalmanParams {
@@ -63,7 +65,8 @@ struct KalmanParams {
 /// Default parameters for an order at a frame rate (q from default_process_noise()).
 [[nodiscard]] KalmanParams default_kalman_params(KalmanOrder order, float rate_hz) noexcept;
 
-/// The discretised model, shared by the filter and the smoothers (and exposed for tests).
+/// The discretised model in frame units (dt = 1 frame, q scaled by dt_s^(2m-1), prior stds by
+/// dt_s^i), shared by the filter and the smoothers (and exposed for tests).
 struct KalmanModel {
   int n = 3;                               // states per coordinate
   KalmanMatrix F = KalmanMatrix::Zero();   // transition over one frame
@@ -80,6 +83,13 @@ struct KalmanModel {
 /// Checks the parameters (order 2..4, dt > 0, q > 0, r > 0, priors > 0, all finite) and builds
 /// the model; kInvalidArgument otherwise (model untouched).
 [[nodiscard]] Status build_kalman_model(const KalmanParams& p, KalmanModel* model) noexcept;
+
+/// Solves A X = B for a symmetric positive definite 4x4 A (LDL', no pivoting, no heap: Eigen's
+/// LDLT with a matrix right-hand side pulls in its blocked solver, which references malloc).
+/// Callers pad unused states with ones on the diagonal. False (x untouched) when A is not
+/// numerically positive definite (a pivot <= 1e-300 or below 1e-15 of the largest diagonal).
+[[nodiscard]] bool solve_spd4(const KalmanMatrix& a, const KalmanMatrix& b,
+                              KalmanMatrix* x) noexcept;
 
 class Kalman3 {
  public:
@@ -135,7 +145,7 @@ class Kalman3 {
   /// receives the expected error (1 sigma per coordinate), which grows with k.
   [[nodiscard]] Vec3f predict_ahead(int k_frames, float* std_mm = nullptr) const noexcept;
 
-  /// Full state (m x 3 used) and covariance (m x m used), for the smoothers and tests.
+  /// Full state (m x 3 used) and covariance (m x m used), frame units, for smoothers and tests.
   [[nodiscard]] const KalmanState& state() const noexcept { return x_; }
   [[nodiscard]] const KalmanMatrix& covariance() const noexcept { return P_; }
   /// Overwrites state and covariance (for smoothers that restart from a stored state).

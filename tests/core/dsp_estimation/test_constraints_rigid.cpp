@@ -1,0 +1,199 @@
+// Distance-constraint correction and rigid cluster fit.
+#include <Eigen/Geometry>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdint>
+#include <string_view>
+
+#include "core/dsp/distance_constraints.hpp"
+#include "core/dsp/rigid_fit.hpp"
+
+using core::Status;
+using core::Vec3f;
+using namespace core::dsp;
+
+namespace {
+DistanceConstraint dc(Vec3f p, float mean, float sd) {
+  DistanceConstraint c;
+  c.neighbour_mm = p;
+  c.mean_mm = mean;
+  c.std_mm = sd;
+  return c;
+}
+}  // namespace
+
+TEST_CASE("distance correction moves a violating prediction to the expected distance") {
+  NeighbourList nb;
+  REQUIRE(nb.push_back(dc(Vec3f(10.0F, 0.0F, 0.0F), 100.0F, 1.0F)) == Status::kOk);
+  const DistanceCorrectionResult r = correct_distances(Vec3f(160.0F, 0.0F, 0.0F), nb);
+  CHECK(r.converged);
+  CHECK(r.corrections == 1);
+  CHECK(r.iterations == 2);  // one pass that moves, one that confirms
+  CHECK(r.pos_mm(0) == Approx(110.0F));
+  CHECK(r.pos_mm(1) == 0.0F);
+  // Too close is corrected too (and can be switched off).
+  const DistanceCorrectionResult c = correct_distances(Vec3f(10.0F, 50.0F, 0.0F), nb);
+  CHECK(c.pos_mm(1) == Approx(100.0F));
+  DistanceCorrectionParams far_only{};
+  far_only.correct_too_close = false;
+  CHECK(correct_distances(Vec3f(10.0F, 50.0F, 0.0F), nb, far_only).corrections == 0);
+}
+
+TEST_CASE("distance correction leaves satisfied predictions alone") {
+  NeighbourList nb;
+  REQUIRE(nb.push_back(dc(Vec3f::Zero(), 100.0F, 1.0F)) == Status::kOk);
+  REQUIRE(nb.push_back(dc(Vec3f(0.0F, 200.0F, 0.0F), 100.0F, 2.0F)) == Status::kOk);
+  const Vec3f p(0.0F, 101.5F, 0.0F);  // 1.5 from the first mean (margin 2), 1.5 from the second
+  const DistanceCorrectionResult r = correct_distances(p, nb);
+  CHECK(r.converged);
+  CHECK(r.iterations == 1);
+  CHECK(r.corrections == 0);
+  CHECK(r.pos_mm == p);
+  CHECK(count_violations(p, nb) == 0);
+  CHECK(count_violations(Vec3f(0.0F, 150.0F, 0.0F), nb) == 2);
+}
+
+TEST_CASE("distance correction converges with several compatible neighbours") {
+  // Three wrist-like neighbours of a marker at the truth; the prediction is 40 mm off.
+  const Vec3f truth(30.0F, 40.0F, 10.0F);
+  const Vec3f n1(0.0F, 0.0F, 0.0F), n2(60.0F, 0.0F, 0.0F), n3(20.0F, 90.0F, -30.0F);
+  NeighbourList nb;
+  for (const Vec3f& n : {n1, n2, n3}) {
+    REQUIRE(nb.push_back(dc(n, (truth - n).norm(), 0.2F)) == Status::kOk);
+  }
+  DistanceCorrectionParams prm{};
+  prm.max_iterations = 200;
+  const DistanceCorrectionResult r =
+      correct_distances(truth + Vec3f(25.0F, -20.0F, 25.0F), nb, prm);
+  CHECK(r.converged);
+  CHECK(r.iterations < 200);
+  for (const DistanceConstraint& c : nb) {
+    CHECK(std::abs((r.pos_mm - c.neighbour_mm).norm() - c.mean_mm) <= 2.0F * c.std_mm + 1e-3F);
+  }
+  CHECK(count_violations(r.pos_mm, nb) == 0);
+}
+
+TEST_CASE("contradictory constraints stop at the iteration bound and report it") {
+  NeighbourList nb;
+  REQUIRE(nb.push_back(dc(Vec3f::Zero(), 10.0F, 0.1F)) == Status::kOk);
+  REQUIRE(nb.push_back(dc(Vec3f(100.0F, 0.0F, 0.0F), 10.0F, 0.1F)) == Status::kOk);
+  DistanceCorrectionParams prm{};
+  prm.max_iterations = 7;
+  const DistanceCorrectionResult r = correct_distances(Vec3f(50.0F, 1.0F, 0.0F), nb, prm);
+  CHECK_FALSE(r.converged);
+  CHECK(r.iterations == 7);
+  CHECK(r.corrections == 14);
+  CHECK(std::isfinite(r.pos_mm.norm()));
+  // Degenerate inputs are skipped: neighbour at the prediction, mean 0.
+  NeighbourList odd;
+  REQUIRE(odd.push_back(dc(Vec3f(1.0F, 1.0F, 1.0F), 10.0F, 0.1F)) == Status::kOk);
+  REQUIRE(odd.push_back(dc(Vec3f::Zero(), 0.0F, 0.1F)) == Status::kOk);
+  const DistanceCorrectionResult s = correct_distances(Vec3f(1.0F, 1.0F, 1.0F), odd);
+  CHECK(s.converged);
+  CHECK(s.corrections == 0);
+}
+
+TEST_CASE("DistanceStats gives the mean and population std") {
+  DistanceStats d;
+  CHECK(d.std_mm() == 0.0F);
+  for (double v : {2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0}) {
+    d.add(v);
+  }
+  CHECK(d.count() == 8);
+  CHECK(d.mean_mm() == Approx(5.0F));
+  CHECK(d.std_mm() == Approx(2.0F));
+}
+
+namespace {
+Eigen::Matrix3f random_rotation(std::uint32_t seed) {
+  std::uint32_t st = seed;
+  auto u = [&]() {
+    st = st * 1664525U + 1013904223U;
+    return static_cast<float>(st >> 8) / 16777216.0F - 0.5F;
+  };
+  Eigen::Quaternionf q(u(), u(), u(), u());
+  q.normalize();
+  return q.toRotationMatrix();
+}
+
+ClusterPoints cluster_layout() {
+  ClusterPoints ref;
+  const Vec3f pts[] = {{0.0F, 0.0F, 0.0F},
+                       {80.0F, 5.0F, 0.0F},
+                       {10.0F, 60.0F, 3.0F},
+                       {50.0F, 40.0F, 30.0F},
+                       {-20.0F, 30.0F, 15.0F}};
+  for (const Vec3f& p : pts) {
+    (void)ref.push_back(p + Vec3f(200.0F, -100.0F, 900.0F));
+  }
+  return ref;
+}
+}  // namespace
+
+TEST_CASE("rigid fit recovers a random rotation and translation exactly") {
+  const ClusterPoints ref = cluster_layout();
+  for (std::uint32_t seed = 1; seed <= 20; ++seed) {
+    const Eigen::Matrix3f R = random_rotation(seed);
+    const Vec3f t(static_cast<float>(seed) * 13.0F, -400.0F, 55.0F);
+    ClusterPoints obs;
+    for (const Vec3f& p : ref) {
+      (void)obs.push_back(R * p + t);
+    }
+    const RigidFitResult f = fit_rigid(ref, obs, 0x1FU);
+    REQUIRE(f.status == RigidFitStatus::kOk);
+    CHECK(f.used == 5);
+    CHECK((f.transform.rotation - R).norm() < 1e-5F);
+    CHECK((f.transform.translation_mm - t).norm() < 1e-2F);
+    CHECK(f.rms_residual_mm < 1e-3F);
+    CHECK_FALSE(f.reflection_fixed);
+    // Hide member 2 (and its observed value is garbage): predicted exactly from the other four.
+    ClusterPoints hidden = obs;
+    hidden[2] = Vec3f(1e6F, 1e6F, 1e6F);
+    const std::uint32_t mask = 0x1FU & ~(1U << 2);
+    const RigidFitResult g = fit_rigid(ref, hidden, mask);
+    REQUIRE(g.status == RigidFitStatus::kOk);
+    CHECK(g.used == 4);
+    CHECK(predict_hidden(g, ref, mask, hidden) == 1);
+    CHECK((hidden[2] - obs[2]).norm() < 1e-3F);
+    // Three members, exactly coplanar: the SVD may return a reflection, which must be fixed.
+    const RigidFitResult h = fit_rigid(ref, obs, 0x7U);
+    REQUIRE(h.status == RigidFitStatus::kOk);
+    CHECK((h.transform.rotation - R).norm() < 1e-4F);
+  }
+}
+
+TEST_CASE("rigid fit of a mirrored cluster returns a proper rotation, flagged") {
+  const ClusterPoints ref = cluster_layout();
+  ClusterPoints obs;
+  for (const Vec3f& p : ref) {
+    (void)obs.push_back(Vec3f(-p(0), p(1), p(2)));
+  }
+  const RigidFitResult f = fit_rigid(ref, obs, 0x1FU);
+  REQUIRE(f.status == RigidFitStatus::kOk);
+  CHECK(f.reflection_fixed);
+  CHECK(f.transform.rotation.determinant() == Approx(1.0F).epsilon(1e-5));
+  CHECK((f.transform.rotation * f.transform.rotation.transpose() - Eigen::Matrix3f::Identity())
+            .norm() < 1e-5F);
+  CHECK(f.rms_residual_mm > 1.0F);  // a mirror image is not a rigid motion
+}
+
+TEST_CASE("rigid fit reports too few and collinear members") {
+  const ClusterPoints ref = cluster_layout();
+  CHECK(fit_rigid(ref, ref, 0x3U).status == RigidFitStatus::kTooFewPoints);
+  ClusterPoints line;
+  ClusterPoints line_obs;
+  for (int i = 0; i < 4; ++i) {
+    const float x = static_cast<float>(i) * 30.0F;
+    (void)line.push_back(Vec3f(x, 2.0F * x, 0.0F));
+    (void)line_obs.push_back(Vec3f(x + 5.0F, 2.0F * x, 1.0F));
+  }
+  const RigidFitResult f = fit_rigid(line, line_obs, 0xFU);
+  CHECK(f.status == RigidFitStatus::kDegenerate);
+  CHECK(f.transform.rotation == Eigen::Matrix3f::Identity());
+  ClusterPoints hide = line_obs;
+  CHECK(predict_hidden(f, line, 0x7U, hide) == 0);
+  ClusterPoints shorter = ref;
+  (void)shorter.pop_back();
+  CHECK(fit_rigid(ref, shorter, 0x7U).status == RigidFitStatus::kTooFewPoints);
+  CHECK(std::string_view(to_string(RigidFitStatus::kDegenerate)) == "degenerate");
+}
