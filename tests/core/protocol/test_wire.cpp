@@ -357,3 +357,33 @@ TEST_CASE("random bytes never decode and never crash") {
     CHECK(decode_points(m.data(), m.size(), out) != Status::kOk);
   }
 }
+
+TEST_CASE("docs/protocol.md shows exactly the vectors the tests check") {
+  const auto v = load_vectors();
+  std::ifstream f(std::string(std::getenv("GAPLESS_SOURCE_DIR")) + "/docs/protocol.md");
+  REQUIRE(f.good());
+  // The doc wraps hex at 64 characters per line: join all lines of hex digits.
+  std::string hex;
+  std::string line;
+  std::string all;
+  while (std::getline(f, line)) {
+    const bool is_hex =
+        !line.empty() && line.find_first_not_of("0123456789abcdef") == std::string::npos;
+    if (is_hex) {
+      hex += line;
+    } else if (!hex.empty()) {
+      all += hex + "\n";
+      hex.clear();
+    }
+  }
+  for (const auto& [name, bytes] : v) {
+    std::string h;
+    for (std::uint8_t b : bytes) {
+      static const char* d = "0123456789abcdef";
+      h += d[b >> 4];
+      h += d[b & 15];
+    }
+    INFO(name);
+    CHECK(all.find(h + "\n") != std::string::npos);
+  }
+}
