@@ -107,6 +107,14 @@ const char* to_string(EndMode m) noexcept {
   return "?";
 }
 
+std::size_t end_fit_samples(double cutoff_hz, double rate_hz) noexcept {
+  if (!(cutoff_hz > 0.0) || !(rate_hz > 0.0) || !std::isfinite(rate_hz / cutoff_hz)) {
+    return 0;
+  }
+  const double k = std::round(0.3 * rate_hz / cutoff_hz);
+  return std::max<std::size_t>(3, static_cast<std::size_t>(std::min(k, 1e6)));
+}
+
 std::size_t scipy_padlen(const Sos& sos) noexcept {
   return 3 * (2 * sos.size() + 1 - first_order_sections(sos));
 }

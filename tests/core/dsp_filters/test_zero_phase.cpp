@@ -136,8 +136,8 @@ TEST_CASE("zero-phase: fitted end padding reduces the end-of-data deviation", "[
                                     s.x.begin() + static_cast<std::ptrdiff_t>(start + 100));
       ZeroPhaseOptions odd;
       odd.end = EndMode::kOdd;
-      ZeroPhaseOptions lin;
-      lin.end = EndMode::kLinear;
+      ZeroPhaseOptions lin;  // the default end mode with the cut-off's fit length
+      lin.fit_samples = core::dsp::end_fit_samples(s.rate_hz == 250.0 ? 10.0 : 6.0, s.rate_hz);
       const std::vector<double> yo = filtfilt(sos, seg, odd);
       const std::vector<double> yl = filtfilt(sos, seg, lin);
       for (const std::size_t i : {std::size_t{0}, std::size_t{99}}) {
@@ -147,7 +147,7 @@ TEST_CASE("zero-phase: fitted end padding reduces the end-of-data deviation", "[
       ++segs;
     }
   }
-  INFO("mean end error odd " << err_odd / (2.0 * static_cast<double>(segs)) << " linear "
+  INFO("mean end error odd " << err_odd / (2.0 * static_cast<double>(segs)) << " quadratic "
                              << err_lin / (2.0 * static_cast<double>(segs)));
   CHECK(segs > 10);
   CHECK(err_lin < 0.8 * err_odd);

@@ -26,11 +26,13 @@ enum class EndMode : std::uint8_t {
 [[nodiscard]] const char* to_string(EndMode m) noexcept;
 
 struct ZeroPhaseOptions {
-  EndMode end = EndMode::kLinear;
+  /// kQuadratic measured best on real marker data (docs/FILTERS.md); kOdd reproduces SciPy.
+  EndMode end = EndMode::kQuadratic;
   /// Padding per side in samples; 0 = mode default (kOdd: SciPy's padlen; the others:
   /// settle_samples(sos)). Reflection modes are limited to n - 1 (they mirror real samples).
   std::size_t pad_samples = 0;
-  /// Samples used by the end fits (kOddFit, kLinear, kQuadratic); 0 = default (kDefaultFit).
+  /// Samples used by the end fits (kOddFit, kLinear, kQuadratic); 0 = kDefaultFitSamples.
+  /// Use end_fit_samples(cutoff, rate) when the cut-off is known.
   std::size_t fit_samples = 0;
   /// Segments shorter than this are copied unchanged (a filter cannot do anything useful on
   /// them). Values below 2 act as 2.
@@ -38,6 +40,10 @@ struct ZeroPhaseOptions {
 };
 
 inline constexpr std::size_t kDefaultFitSamples = 10;
+
+/// The end-fit length that measured best on real marker data: 0.3 of a cut-off period
+/// (0.3 * rate / cutoff samples), at least 3. 0 for a bad cut-off.
+[[nodiscard]] std::size_t end_fit_samples(double cutoff_hz, double rate_hz) noexcept;
 
 /// SciPy's default padlen for this cascade: 3 * (2 * sections + 1 - min(#b2 == 0, #a2 == 0)).
 [[nodiscard]] std::size_t scipy_padlen(const Sos& sos) noexcept;
