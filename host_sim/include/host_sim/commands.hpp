@@ -9,5 +9,7 @@ namespace host_sim {
 void add_demo_command(CLI::App& app, int& exit_code);
 void add_info_command(CLI::App& app, int& exit_code);
 void add_convert_command(CLI::App& app, int& exit_code);
+void add_filter_command(CLI::App& app, int& exit_code);
+void add_fill_command(CLI::App& app, int& exit_code);
 
 }  // namespace host_sim
