@@ -17,6 +17,10 @@
 #include <unordered_set>
 #include <vector>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 #include "host_sim/error.hpp"
 #include "host_sim/io/c3d.hpp"
 
@@ -422,11 +426,11 @@ void Reader::parse_records(const std::uint8_t* buf, std::size_t section_len,
         }
       }
       const std::size_t bytes = n * static_cast<std::size_t>(std::abs(p.type));
-      if (p.type != 0 && (n > window_len || data_pos + bytes > window_len)) {
+      const bool overflows = p.type != 0 && (n > window_len || data_pos + bytes > window_len);
+      if (overflows) {
+        // Its size cannot be right; its link may still be (natural_end stays 0 = unknown).
         warn("parameter " + rname + " data run past the end of the parameter section; ignored");
-        break;
-      }
-      if (p.type != 0) {
+      } else if (p.type != 0) {
         if (data_pos + bytes > section_len) {
           warn("parameter " + rname + " data extend past the parameter section");
         }
@@ -434,8 +438,10 @@ void Reader::parse_records(const std::uint8_t* buf, std::size_t section_len,
         p.elements = n;
         params_.params.push_back(std::move(p));
       }
-      const std::size_t desc_at = data_pos + bytes;
-      natural_end = desc_at + 1 + (desc_at < window_len ? buf[desc_at] : 0);
+      if (!overflows) {
+        const std::size_t desc_at = data_pos + bytes;
+        natural_end = desc_at + 1 + (desc_at < window_len ? buf[desc_at] : 0);
+      }
     }
     if (offset == 0) {
       break;
@@ -463,6 +469,33 @@ void Reader::parse_records(const std::uint8_t* buf, std::size_t section_len,
       warn("parameters of undefined group " + std::to_string(p.group_id) + " ignored");
     }
   }
+}
+
+// Reserves the recording's arrays before resize() fills them, asking the kernel for transparent
+// huge pages on the large ones: first-touch page faults are most of the cost of reading a long
+// recording (216 MB for 10 min x 100 markers), and 2 MiB pages make them 512 times fewer.
+template <class T>
+void reserve_huge(std::vector<T>& v, std::size_t n) {
+  v.reserve(n);
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::size_t kPage = 4096;
+  const std::size_t bytes = n * sizeof(T);
+  if (bytes >= (std::size_t{8} << 20)) {
+    const auto begin = reinterpret_cast<std::uintptr_t>(v.data());
+    const std::uintptr_t lo = (begin + kPage - 1) / kPage * kPage;
+    const std::uintptr_t hi = (begin + bytes) / kPage * kPage;
+    if (hi > lo) {
+      (void)madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);  // a hint only
+    }
+  }
+#endif
+}
+
+void reserve_large(Recording& r, std::size_t samples) {
+  reserve_huge(r.xyz_mm, 3 * samples);
+  reserve_huge(r.states, samples);
+  reserve_huge(r.residual_mm, samples);
+  reserve_huge(r.camera_mask, samples);
 }
 
 std::string format_count(std::uint64_t n) {
@@ -768,6 +801,7 @@ Recording Reader::read() {
   }
   // frames * points * 4 words fit in the bytes present (or points == 0): bounded allocation.
   const std::vector<std::size_t> keep = choose_points(points);
+  reserve_large(rec_, static_cast<std::size_t>(frames) * keep.size());
   rec_.resize(static_cast<std::size_t>(frames), keep.size());
 
   // Decode.

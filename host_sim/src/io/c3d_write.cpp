@@ -220,7 +220,8 @@ Layout layout(const Recording& r) {
   const double rate = std::isfinite(r.rate_hz) && r.rate_hz > 0.0 ? r.rate_hz : 0.0;
   const auto rate_f = static_cast<float>(rate);
   const std::uint64_t first = static_cast<std::uint64_t>(r.first_frame);
-  const std::uint64_t last = frames == 0 ? first : first + frames - 1;
+  // No frames: last = first - 1 so the header's range is empty too (impossible from frame 0).
+  const std::uint64_t last = frames == 0 ? (first > 0 ? first - 1 : 0) : first + frames - 1;
 
   // Parameters (data start is patched once the section size is known).
   ParamBuilder pb;

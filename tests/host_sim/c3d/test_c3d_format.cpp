@@ -354,3 +354,46 @@ TEST_CASE("write_c3d writes the same bytes as write_c3d_bytes; read_c3d reads th
   std::filesystem::remove(path);
   CHECK_THROWS_AS(host_sim::io::write_c3d(r, "/nonexistent/dir/x.c3d"), host_sim::Error);
 }
+
+TEST_CASE("hostile counts are bounded by the bytes present") {
+  SECTION("65535 points and a huge LONG_FRAMES in a tiny file") {
+    Builder b(Proc::kIntel);
+    auto& s = b.spec();
+    s.points = 0xFFFF;
+    s.last = 0xFFFF;
+    b.int16("POINT", "USED", {-1});  // 65535
+    b.real("POINT", "SCALE", {-1.0F});
+    b.int16("POINT", "FRAMES", {-1});
+    b.real("POINT", "LONG_FRAMES", {1.0e12F});
+    b.point(1.0F, 2.0F, 3.0F, 1.0F);
+    const Recording r = read(b.build());
+    CHECK(r.marker_count() == 65535);
+    CHECK(r.frame_count() == 0);  // not even one frame of 65535 points is present
+    CHECK(has_warning(r, "file holds 0 frames"));
+  }
+  SECTION("data start beyond the end of the file") {
+    Builder b = small(Proc::kIntel, true);
+    b.int16("POINT", "DATA_START", {30000});
+    const Recording r = read(b.build());
+    CHECK(r.frame_count() == 0);
+    CHECK(has_warning(r, "file holds 0 frames"));
+  }
+  SECTION("parameter section block beyond the file") {
+    Builder b = small(Proc::kIntel, true);
+    std::vector<std::uint8_t> bytes = b.build();
+    bytes[0] = 200;
+    const Recording r = read(bytes);
+    CHECK(has_warning(r, "outside the file"));
+    CHECK(r.marker_count() == 2);  // header-only
+  }
+  SECTION("a parameter whose dimensions claim more than the section") {
+    Builder b = small(Proc::kIntel, true);
+    c3d_test::Param p{"POINT", "HUGE", 4, {255, 255, 255}, {1, 2, 3, 4}, 0, false};
+    b.spec().params.insert(b.spec().params.begin(), p);
+    const Recording r = read(b.build());
+    CHECK(has_warning(r, "HUGE"));
+    // Its link is intact, so the parameters after it are still read.
+    CHECK(r.names == std::vector<std::string>{"A", "B"});
+    CHECK(r.frame_count() == 3);
+  }
+}
