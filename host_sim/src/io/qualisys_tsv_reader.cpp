@@ -141,7 +141,7 @@ Recording read_qualisys_tsv_text(std::string_view text, const std::string& name,
     if (f == 0 && have_frame_col) {
       double frame = 1.0;
       (void)lex::parse_number(fields[0], frame);
-      r.first_frame = static_cast<std::int64_t>(std::llround(frame));
+      r.first_frame = lex::to_frame(frame, name, line.number);
     }
     for (std::size_t m = 0; m < n; ++m) {
       Eigen::Vector3f p;

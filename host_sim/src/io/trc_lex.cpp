@@ -178,6 +178,14 @@ bool read_xyz(const std::vector<std::string_view>& fields, std::size_t c0, bool 
   return true;
 }
 
+std::int64_t to_frame(double v, const std::string& name, std::size_t line) {
+  if (!(std::abs(v) <= 1e12)) {
+    throw Error(name + ":" + std::to_string(line) + ": frame number " + std::to_string(v) +
+                " is out of range");
+  }
+  return static_cast<std::int64_t>(std::llround(v));
+}
+
 char guess_delimiter(std::string_view line) noexcept {
   if (line.find('\t') != std::string_view::npos) {
     return '\t';

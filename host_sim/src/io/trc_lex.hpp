@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -54,6 +55,10 @@ void append_double(std::string& out, double v);
 [[nodiscard]] bool read_xyz(const std::vector<std::string_view>& fields, std::size_t c0,
                             bool zero_is_missing, double scale, const std::string& name,
                             std::size_t line, Eigen::Vector3f& out);
+
+/// A frame-number field as an integer; host_sim::Error when beyond +-1e12 (so that
+/// first_frame + index can never overflow).
+[[nodiscard]] std::int64_t to_frame(double v, const std::string& name, std::size_t line);
 
 /// Delimiter guess for one line: tab if it has one, else comma, else semicolon, else tab.
 [[nodiscard]] char guess_delimiter(std::string_view line) noexcept;

@@ -205,7 +205,7 @@ Recording read_trc_text(std::string_view text, const std::string& name, const Tr
     if (f == 0) {
       double frame = 1.0;
       (void)lex::parse_number(fields[0], frame);
-      r.first_frame = static_cast<std::int64_t>(std::llround(frame));
+      r.first_frame = lex::to_frame(frame, name, line.number);
     }
     double t = 0.0;
     if (fields.size() > 1 && lex::parse_number(fields[1], t)) {

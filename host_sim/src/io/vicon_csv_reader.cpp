@@ -35,6 +35,10 @@ Recording read_vicon_csv_text(std::string_view text, const std::string& name,
     }
     return lines[i];
   };
+  // A bare "Trajectories" title has no delimiter in it: take it from the column line.
+  if (title + 3 < lines.size()) {
+    delim = lex::guess_delimiter(lines[title + 3].text);
+  }
   Recording r;
   r.format = "vicon-csv";
   r.vendor = "Vicon Nexus";
@@ -106,7 +110,7 @@ Recording read_vicon_csv_text(std::string_view text, const std::string& name,
     if (f == 0) {
       double frame = 1.0;
       (void)lex::parse_number(fields[0], frame);
-      r.first_frame = static_cast<std::int64_t>(std::llround(frame));
+      r.first_frame = lex::to_frame(frame, name, line.number);
     }
     for (std::size_t m = 0; m < n; ++m) {
       Eigen::Vector3f p;

@@ -11,7 +11,11 @@
 namespace host_sim::io {
 namespace {
 
-void append_csv_field(std::string& out, const std::string& s) {
+void append_csv_field(std::string& out, const std::string& raw) {
+  std::string s = raw;
+  for (char& c : s) {
+    c = (c == '\r' || c == '\n') ? ' ' : c;  // the reader is line-based
+  }
   if (s.find_first_of(",\"\r\n") == std::string::npos) {
     out += s;
     return;
@@ -146,7 +150,7 @@ Recording read_wide_csv_text(std::string_view text, const std::string& name,
       throw Error(name + ":" + std::to_string(line.number) + ": frame number is not a number");
     }
     if (f == 0) {
-      r.first_frame = static_cast<std::int64_t>(std::llround(frame));
+      r.first_frame = lex::to_frame(frame, name, line.number);
     }
     double t = 0.0;
     if (fields.size() > 1 && lex::parse_number(fields[1], t)) {
