@@ -17,9 +17,9 @@ namespace {
 struct FillArgs {
   std::string in;
   std::string out;
-  std::string method = "pchip";
+  std::string method = "spline";
   std::size_t max_gap = 0;
-  std::size_t knots = 4;
+  std::size_t knots = 0;
   bool quiet = false;
 };
 
@@ -69,8 +69,9 @@ void add_fill_command(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_option("--max-gap", a->max_gap, "Longest gap filled, frames (0 = no limit)")
       ->capture_default_str();
-  cmd->add_option("--knots", a->knots, "Visible samples used on each side of a gap")
-      ->check(CLI::Range(1, 128))
+  cmd->add_option("--knots", a->knots,
+                  "Visible samples used on each side of a gap (0 = 8 for hermite, 4 otherwise)")
+      ->check(CLI::Range(0, 128))
       ->capture_default_str();
   cmd->add_flag("-q,--quiet", a->quiet, "Print nothing on success");
   cmd->callback([&exit_code, a] { exit_code = run_fill(*a); });

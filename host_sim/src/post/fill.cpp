@@ -7,8 +7,12 @@
 
 namespace host_sim::post {
 
-FillReport fill_recording(Recording& r, const FillOptions& opt) {
-  if (opt.knots_per_side == 0 || opt.knots_per_side > core::dsp::kMaxKnots / 2) {
+FillReport fill_recording(Recording& r, const FillOptions& opt_in) {
+  FillOptions opt = opt_in;
+  if (opt.knots_per_side == 0) {
+    opt.knots_per_side = opt.method == core::dsp::InterpMethod::kHermite ? 8 : 4;
+  }
+  if (opt.knots_per_side > core::dsp::kMaxKnots / 2) {
     throw Error("fill: knots per side must be 1.." + std::to_string(core::dsp::kMaxKnots / 2) +
                 " (got " + std::to_string(opt.knots_per_side) + ")");
   }

@@ -177,7 +177,7 @@ TEST_CASE("fill_recording fills interior gaps up to max_gap and marks them fille
   }
   Recording r = make();
   host_sim::post::FillOptions bad;
-  bad.knots_per_side = 0;
+  bad.knots_per_side = core::dsp::kMaxKnots;
   CHECK_THROWS_AS(host_sim::post::fill_recording(r, bad), host_sim::Error);
 }
 

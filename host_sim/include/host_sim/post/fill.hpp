@@ -15,12 +15,14 @@
 namespace host_sim::post {
 
 struct FillOptions {
-  core::dsp::InterpMethod method = core::dsp::InterpMethod::kPchip;
+  /// Not-a-knot spline: least error on 5-10 frame gaps of real data (docs/FILTERS.md).
+  core::dsp::InterpMethod method = core::dsp::InterpMethod::kSplineNotAKnot;
   /// Longest gap filled, frames; 0 = no limit.
   std::size_t max_gap_frames = 0;
   /// Visible samples used on each side of the gap (fewer when the neighbouring segment is
-  /// shorter). Also the hermite end-velocity fit length.
-  std::size_t knots_per_side = 4;
+  /// shorter). Also the hermite end-velocity fit length. 0 = the measured best: 8 for hermite,
+  /// 4 for the others.
+  std::size_t knots_per_side = 0;
   /// Hermite end-velocity fit degree (1 line, 2 parabola).
   int hermite_fit_degree = 2;
 };
@@ -32,8 +34,7 @@ struct FillReport {
   std::size_t edge_gaps = 0;      // leading/trailing gaps, left missing
 };
 
-/// Fills r in place. Throws host_sim::Error when knots_per_side is 0 or exceeds
-/// core::dsp::kMaxKnots / 2.
+/// Fills r in place. Throws host_sim::Error when knots_per_side exceeds core::dsp::kMaxKnots / 2.
 FillReport fill_recording(Recording& r, const FillOptions& opt);
 
 }  // namespace host_sim::post
