@@ -21,16 +21,16 @@ bool finite_positive(float v) noexcept {
 }  // namespace
 
 float default_process_noise(KalmanOrder order) noexcept {
-  // Measured on real recordings (docs/KALMAN.md, one-step-ahead prediction error).
+  // Maximum likelihood at r = 1 mm, median over 7 complete real recordings (docs/KALMAN.md).
   switch (order) {
     case KalmanOrder::kVelocity:
-      return 1.0e7F;
+      return 1.0e6F;
     case KalmanOrder::kAcceleration:
-      return 1.0e9F;
+      return 2.0e9F;
     case KalmanOrder::kJerk:
-      return 1.0e12F;
+      return 3.0e12F;
   }
-  return 1.0e9F;
+  return 2.0e9F;
 }
 
 KalmanParams default_kalman_params(KalmanOrder order, float rate_hz) noexcept {

@@ -50,7 +50,7 @@ struct KalmanParams {
   /// Spectral density q of the white noise that drives the highest derivative, in
   /// mm^2 / s^(2m-1) (m = order): mm^2/s^3 (order 2), mm^2/s^5 (order 3), mm^2/s^7 (order 4).
   /// Defaults are the values measured on real recordings (docs/KALMAN.md) for order 3.
-  float process_noise = 1.0e7F;
+  float process_noise = 2.0e9F;
   /// Measurement noise standard deviation per coordinate (mm).
   float measurement_noise_mm = 1.0F;
   /// Prior standard deviations of the derivatives at reset (position prior = measurement noise).
