@@ -9,3 +9,7 @@ target_compile_definitions(test_dsp_filters PRIVATE
 
 # host_sim::post filter/fill on Recordings (segments, gaps, states).
 gapless_add_test(test_dsp_post SOURCES test_post.cpp LIBS host_sim_lib)
+
+# The same on real recordings, and the two CLI commands end to end.
+# (GAPLESS_BIN comes from gapless_add_test.)
+gapless_add_test(test_dsp_post_real SOURCES test_post_real.cpp LIBS host_sim_lib REAL_DATA)
