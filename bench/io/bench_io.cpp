@@ -25,6 +25,9 @@
 
 #include "host_sim/error.hpp"
 #include "host_sim/io/c3d.hpp"
+#include "host_sim/io/recording_io.hpp"
+#include "host_sim/io/text_formats.hpp"
+#include "host_sim/io/trc.hpp"
 #include "host_sim/recording.hpp"
 
 namespace {
@@ -42,6 +45,11 @@ struct Format {
 const Format kFormats[] = {
     {"C3D", ".c3d", [](const Recording& r, const std::string& p) { host_sim::io::write_c3d(r, p); },
      [](const std::string& p) { return host_sim::io::read_c3d(p); }},
+    {"TRC", ".trc", [](const Recording& r, const std::string& p) { host_sim::io::write_trc(r, p); },
+     [](const std::string& p) { return host_sim::io::read_trc(p); }},
+    {"wide-CSV", ".csv",
+     [](const Recording& r, const std::string& p) { host_sim::io::write_wide_csv(r, p); },
+     [](const std::string& p) { return host_sim::io::read_recording(p); }},
 };
 
 struct Options {
