@@ -13,6 +13,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "gapless 0.1.0");
   int exit_code = 0;
   host_sim::add_demo_command(app, exit_code);
+  host_sim::add_send_command(app, exit_code);
+  host_sim::add_listen_command(app, exit_code);
   host_sim::add_info_command(app, exit_code);
   host_sim::add_convert_command(app, exit_code);
   host_sim::add_filter_command(app, exit_code);

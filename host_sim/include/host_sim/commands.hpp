@@ -7,6 +7,8 @@
 namespace host_sim {
 
 void add_demo_command(CLI::App& app, int& exit_code);
+void add_send_command(CLI::App& app, int& exit_code);
+void add_listen_command(CLI::App& app, int& exit_code);
 void add_info_command(CLI::App& app, int& exit_code);
 void add_convert_command(CLI::App& app, int& exit_code);
 void add_filter_command(CLI::App& app, int& exit_code);
