@@ -9,16 +9,10 @@
 #include <iterator>
 
 #include "host_sim/error.hpp"
+#include "host_sim/io/c3d.hpp"
 #include "host_sim/io/text_formats.hpp"
 #include "host_sim/io/trc.hpp"
 #include "trc_lex.hpp"
-
-#if __has_include("host_sim/io/c3d.hpp")
-#include "host_sim/io/c3d.hpp"
-#define GAPLESS_HAVE_C3D 1
-#else
-#define GAPLESS_HAVE_C3D 0
-#endif
 
 namespace host_sim::io {
 namespace {
@@ -168,14 +162,10 @@ Recording read_recording_bytes(std::string_view bytes, const std::string& name,
   Recording r;
   switch (sniff_format(bytes)) {
     case FileFormat::kC3d: {
-#if GAPLESS_HAVE_C3D
       C3dReadOptions copt;
       copt.zero_is_missing = opt.zero_is_missing;
       return read_c3d_bytes(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size(), name,
                             copt);
-#else
-      throw Error(name + ": C3D file, but this build has no C3D reader");
-#endif
     }
     case FileFormat::kTrc:
       r = read_trc_text(bytes, name, TrcReadOptions{opt.zero_is_missing});
@@ -218,11 +208,7 @@ void write_recording(const Recording& r, const std::string& path) {
   } else if (ext == ".csv") {
     write_wide_csv(r, path);
   } else if (ext == ".c3d") {
-#if GAPLESS_HAVE_C3D
     write_c3d(r, path);
-#else
-    throw Error(path + ": this build has no C3D writer");
-#endif
   } else {
     throw Error(path + ": unknown output extension \"" + ext + "\" (use .c3d, .trc or .csv)");
   }
