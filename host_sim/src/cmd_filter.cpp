@@ -1,6 +1,7 @@
-// `gapless filter IN -o OUT (--lowpass HZ | --highpass HZ) [--order N] [--causal]
-//  [--end MODE]`: Butterworth filtering of every marker, coordinate and visible segment on its
-// own (never across a gap). Zero-phase by default with the fitted end padding of
+// `gapless filter IN -o OUT (--lowpass HZ | --highpass HZ | --kalman M) [--order N] [--causal]
+//  [--end MODE] [--noise Q] [--meas-noise MM]`: Butterworth filtering (or, with --kalman, the
+// whole-segment RTS smoother of core/dsp/rts.hpp) of every marker, coordinate and visible segment
+// on its own (never across a gap). Zero-phase by default with the fitted end padding of
 // docs/FILTERS.md; --causal is the one-pass real-time behaviour (lags). The smoother is chosen
 // by exactly one option of the "smoother" group; a new smoother (e.g. --kalman) adds one option
 // to that group and one branch in run_filter().
@@ -8,7 +9,9 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
+#include "core/dsp/rts.hpp"
 #include "host_sim/commands.hpp"
 #include "host_sim/error.hpp"
 #include "host_sim/io/recording_io.hpp"
@@ -23,6 +26,10 @@ struct FilterArgs {
   // Smoother group (mutually exclusive; exactly one).
   double lowpass_hz = 0.0;
   double highpass_hz = 0.0;
+  int kalman = 0;  // RTS smoother order (2, 3, 4); 0 = not chosen
+  // Kalman options (docs/KALMAN.md): q in mm^2/s^(2m-1), 0 = the measured default; r in mm.
+  double kalman_noise = 0.0;
+  double kalman_meas_noise_mm = 1.0;
   // Butterworth options.
   int order = 4;
   bool causal = false;
@@ -57,8 +64,45 @@ int run_filter(const FilterArgs& a) {
                   a.lowpass_hz > 0.0 ? "low-pass" : "high-pass", a.order, opt.cutoff_hz,
                   a.causal ? "causal" : ("zero-phase, end " + a.end).c_str());
     what = buf;
+  } else if (a.kalman != 0) {
+    // Whole-segment RTS (core::dsp::rts_smooth_segment) per marker and visible segment.
+    if (!(r.rate_hz > 0.0)) {
+      throw Error("filter: --kalman needs the frame rate, and " + a.in + " has none");
+    }
+    core::dsp::KalmanParams kp = core::dsp::default_kalman_params(
+        static_cast<core::dsp::KalmanOrder>(a.kalman), static_cast<float>(r.rate_hz));
+    if (a.kalman_noise > 0.0) {
+      kp.process_noise = static_cast<float>(a.kalman_noise);
+    }
+    kp.measurement_noise_mm = static_cast<float>(a.kalman_meas_noise_mm);
+    std::vector<float> zbuf;
+    std::vector<double> scratch;
+    stats = post::for_each_segment_xyz(
+        r,
+        [&](const post::Segment& seg, const double* in, double* out) {
+          zbuf.resize(3 * seg.count);
+          for (std::size_t i = 0; i < zbuf.size(); ++i) {
+            zbuf[i] = static_cast<float>(in[i]);
+          }
+          scratch.resize(core::dsp::rts_scratch_doubles(seg.count));
+          if (core::dsp::rts_smooth_segment(
+                  kp, zbuf.data(), nullptr, seg.count, zbuf.data(), nullptr, nullptr,
+                  core::dsp::RtsScratch{scratch.data(), scratch.size()}) != core::Status::kOk) {
+            throw Error("filter: --kalman: bad parameters (--noise " +
+                        std::to_string(a.kalman_noise) + ", --meas-noise " +
+                        std::to_string(a.kalman_meas_noise_mm) + ")");
+          }
+          for (std::size_t i = 0; i < zbuf.size(); ++i) {
+            out[i] = static_cast<double>(zbuf[i]);
+          }
+        },
+        2);
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "Kalman RTS order %d, q %g, r %g mm", a.kalman,
+                  static_cast<double>(kp.process_noise), a.kalman_meas_noise_mm);
+    what = buf;
   } else {
-    throw Error("filter: choose a smoother: --lowpass HZ or --highpass HZ");
+    throw Error("filter: choose a smoother: --lowpass HZ, --highpass HZ or --kalman ORDER");
   }
   io::write_recording(r, a.out);
   if (!a.quiet) {
@@ -83,7 +127,11 @@ void add_filter_command(CLI::App& app, int& exit_code) {
                  ->check(CLI::PositiveNumber);
   auto* hp = smoother->add_option("--highpass", a->highpass_hz, "Butterworth high-pass cut-off, Hz")
                  ->check(CLI::PositiveNumber);
+  auto* kf = smoother->add_option("--kalman", a->kalman, "Kalman RTS smoother of order 2, 3 or 4")
+                 ->check(CLI::IsMember({2, 3, 4}));
   lp->excludes(hp);
+  kf->excludes(lp);
+  kf->excludes(hp);
   smoother->require_option(1);
   cmd->add_option("--order", a->order, "Butterworth order (1..8)")
       ->check(CLI::Range(1, 8))
@@ -94,6 +142,12 @@ void add_filter_command(CLI::App& app, int& exit_code) {
                   "Zero-phase end padding: quadratic (default, least end deviation), linear, "
                   "odd-fit, odd (as SciPy sosfiltfilt)")
       ->check(CLI::IsMember({"odd", "odd-fit", "linear", "quadratic"}))
+      ->capture_default_str();
+  cmd->add_option("--noise", a->kalman_noise,
+                  "Kalman process noise q, mm^2/s^(2m-1) (default: measured, docs/KALMAN.md)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--meas-noise", a->kalman_meas_noise_mm, "Kalman measurement noise, mm")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_flag("-q,--quiet", a->quiet, "Print nothing on success");
   cmd->callback([&exit_code, a] { exit_code = run_filter(*a); });
