@@ -15,6 +15,9 @@ int main(int argc, char** argv) {
   host_sim::add_demo_command(app, exit_code);
   host_sim::add_send_command(app, exit_code);
   host_sim::add_listen_command(app, exit_code);
+  host_sim::add_model_command(app, exit_code);
+  host_sim::add_clean_command(app, exit_code);
+  host_sim::add_sim_command(app, exit_code);
   host_sim::add_info_command(app, exit_code);
   host_sim::add_convert_command(app, exit_code);
   host_sim::add_filter_command(app, exit_code);

@@ -1,0 +1,256 @@
+// Engine: real-time marker identification and gap filling, one PointFrame in, one MarkerFrame
+// out (one sample per model marker, in model order). Per frame:
+//   1. time update of every track (Kalman3 + average-velocity history, frame gaps included);
+//   2. pass 1: markers measured in the previous frame are associated with the points (gates from
+//      noise + 1-frame prediction error, global assignment per connected component);
+//   3. the best prediction for every other marker: rigid cluster fit (>= 3 members visible now),
+//      else own history corrected by distance constraints to visible neighbours, else own history;
+//   4. pass 2: those markers are associated with the remaining points (gate grows with the gap,
+//      capped);
+//   5. swap repair (source ids exchanged between two markers; distance constraints broken by two
+//      markers that fit when exchanged), ghost rules, candidate tracks (unconfirmed, confirmed
+//      over a few frames by the model's distance structure), identification from scratch when
+//      nothing is tracked;
+//   6. output: measured (optionally Kalman-smoothed), predicted, blended after reappearance (the
+//      study's n-frame rule), missing.
+// Callers: firmware (through a FrameProcessor), LaggedEngine, host_sim (clean, sim, demo), tests.
+// Cost: bounded per step: O(M + P) tracks/points, gating O(M P), assignment per component
+// (Hungarian up to 32 x 64, greedy beyond), scratch identification bounded by a work budget.
+// No heap, no exceptions. The object is large (~0.6 MB): make it static or allocate it once in
+// the configure phase. Units: mm, µs, frames.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "core/dsp/blend.hpp"
+#include "core/dsp/kalman.hpp"
+#include "core/dsp/predict.hpp"
+#include "core/engine/assignment.hpp"
+#include "core/engine/marker_model.hpp"
+#include "core/engine/scratch_id.hpp"
+#include "core/fixed_vector.hpp"
+#include "core/limits.hpp"
+#include "core/status.hpp"
+#include "core/types.hpp"
+
+namespace core::engine {
+
+/// Per-track state (the study's states plus unseen and the candidate stage).
+enum class TrackState : std::uint8_t {
+  kUnseen = 0,     // not identified yet (start-up, or after being lost)
+  kAvailable = 1,  // measured this frame
+  kMissing = 2,    // hidden, predicted
+  kBlending = 3,   // reappeared, the output blends from the prediction to the data
+  kLost = 4,       // hidden too long without a usable prediction: output missing
+};
+
+[[nodiscard]] const char* to_string(TrackState s) noexcept;
+
+/// Where a hidden marker's position came from this frame.
+enum class PredictionSource : std::uint8_t {
+  kNone = 0,
+  kOwnHistory = 1,
+  kConstraints = 2,  // own history corrected by distance constraints
+  kRigid = 3,        // rigid cluster fit
+};
+
+[[nodiscard]] const char* to_string(PredictionSource s) noexcept;
+
+enum class OwnPredictor : std::uint8_t {
+  kAverageVelocity = 0,  // the study's n = 12 average velocity
+  kKalman = 1,           // Kalman3 (order 3) extrapolation
+};
+
+/// What happened to a point of the input frame.
+enum class PointFate : std::uint8_t {
+  kAssigned = 0,   // measured position of a marker
+  kGhost = 1,      // rejected
+  kCandidate = 2,  // held by an unconfirmed track
+};
+
+struct EngineConfig {
+  float rate_hz = 200.0F;
+  /// Reappearance blend length (frames); 1 = jump to the data.
+  int blend_frames = 10;
+  /// Average-velocity history (the study's n).
+  int avg_velocity_n = 12;
+  OwnPredictor own_predictor = OwnPredictor::kAverageVelocity;
+  bool use_rigid = true;
+  bool use_constraints = true;
+  /// Output measured markers through the Kalman filter (no lag: filtered, not delayed).
+  bool smooth_output = false;
+  /// Gate radius = gate_sigma x expected error, clamped to [gate_min_mm, gate_max_mm].
+  float gate_sigma = 4.0F;
+  float gate_min_mm = 4.0F;
+  float gate_max_mm = 100.0F;
+  /// Acceleration assumed by the own-history error model: e(k) = 0.5 a (k dt)^2 (mm/s^2).
+  float own_accel_mm_per_s2 = 8000.0F;
+  /// Own-history predictions are given up after this many frames (0 = 2 s).
+  int max_predict_frames = 0;
+  /// Frames a candidate track must live before it may be identified.
+  int confirm_frames = 3;
+  /// A candidate not identified after this many frames is a ghost.
+  int candidate_max_age = 40;
+  /// Subtracted from the normalised assignment cost (gate = 1) when a point keeps its
+  /// marker's source id: a prior, not a rule.
+  float source_id_bonus = 0.3F;
+  /// Tolerance of a distance constraint (identification, consistency, swap checks):
+  /// margin_std x sqrt(std^2 + 2 noise^2) + tol_mm (two noisy points make one distance).
+  float constraint_margin_std = 3.0F;
+  float constraint_tol_mm = 1.5F;
+  /// A marker re-acquired less than this many frames ago is provisional: it is dropped again
+  /// when its distance constraints break.
+  int provisional_frames = 20;
+  /// A point farther than this from every measured marker is a ghost (0 = from the model).
+  float far_ghost_mm = 0.0F;
+  /// Work budget of one identification search (distance checks).
+  std::uint32_t scratch_budget = 200000;
+  /// Health: degraded when at least this share of markers is filled or missing.
+  float degraded_share = 0.25F;
+};
+
+class Engine {
+ public:
+  /// Copies the model and builds the adjacency; kInvalidArgument for a bad model or config.
+  [[nodiscard]] Status configure(const MarkerModel& model, const EngineConfig& config) noexcept;
+  /// Forgets all tracks (as at start-up).
+  void reset() noexcept;
+  /// One frame. Before a successful configure() the output is empty.
+  void step(const PointFrame& in, MarkerFrame& out) noexcept;
+
+  [[nodiscard]] const MarkerModel& model() const noexcept { return model_; }
+  [[nodiscard]] const EngineConfig& config() const noexcept { return config_; }
+  [[nodiscard]] std::size_t marker_count() const noexcept { return model_.marker_count; }
+
+  // Introspection of the last step (scoring, the lag buffer, tests).
+  /// Input point index that marker m was measured from, -1 when none.
+  [[nodiscard]] int assigned_point(std::size_t m) const noexcept { return tracks_[m].point; }
+  [[nodiscard]] TrackState track_state(std::size_t m) const noexcept { return tracks_[m].state; }
+  [[nodiscard]] PredictionSource prediction_source(std::size_t m) const noexcept {
+    return tracks_[m].src;
+  }
+  /// The prediction for this frame made before association (valid when has_prediction()).
+  [[nodiscard]] const Vec3f& predicted_mm(std::size_t m) const noexcept {
+    return tracks_[m].pred_mm;
+  }
+  [[nodiscard]] bool has_prediction(std::size_t m) const noexcept {
+    return tracks_[m].src != PredictionSource::kNone;
+  }
+  /// Measured this frame after `gap_before()` missing frames (0 = continuous).
+  [[nodiscard]] int gap_before(std::size_t m) const noexcept { return tracks_[m].gap_before; }
+  /// The raw measured position this frame (valid when assigned_point(m) >= 0).
+  [[nodiscard]] const Vec3f& measured_mm(std::size_t m) const noexcept {
+    return tracks_[m].meas_mm;
+  }
+  /// Source id the marker currently continues under (0 = none).
+  [[nodiscard]] std::uint32_t source_id(std::size_t m) const noexcept {
+    return tracks_[m].source_id;
+  }
+  /// Fate of input point p of the last step.
+  [[nodiscard]] PointFate point_fate(std::size_t p) const noexcept { return fate_[p]; }
+  /// Markers relabeled / swapped in the last step (pairs of marker indices for swaps).
+  [[nodiscard]] std::size_t last_swap_count() const noexcept { return swaps_.size(); }
+  /// Totals since reset.
+  [[nodiscard]] std::uint64_t frames() const noexcept { return frames_; }
+  [[nodiscard]] std::uint64_t scratch_runs() const noexcept { return scratch_runs_; }
+
+ private:
+  struct Track {
+    TrackState state = TrackState::kUnseen;
+    dsp::Kalman3 kf;
+    dsp::AverageVelocityPredictor avp;
+    dsp::ReappearanceBlend blend;
+    Vec3f meas_mm = Vec3f::Zero();  // this frame's raw point
+    Vec3f last_meas_mm = Vec3f::Zero();
+    Vec3f pred_mm = Vec3f::Zero();
+    Vec3f own_mm = Vec3f::Zero();
+    Vec3f out_mm = Vec3f::Zero();  // last output position
+    float pred_err_mm = 0.0F;
+    float own_err_mm = 0.0F;
+    float gate_mm = 0.0F;
+    float innov_ms_mm2 = 0.0F;  // running mean square of 1-frame innovations (gating)
+    float tol_scale = 1.0F;
+    int since_acquired = 0;  // frames since the last (re)acquisition after a gap
+    std::uint32_t source_id = 0;
+    int since_meas = 0;  // frames since the last measurement (0 = measured this frame)
+    int gap_before = 0;  // missing frames before this frame's measurement
+    int point = -1;      // this frame's input point
+    PredictionSource src = PredictionSource::kNone;
+    bool had_output = false;  // out_mm valid
+    // Rigid snapshot: cluster members' positions at this marker's last measured frame.
+    std::array<Vec3f, kMaxClusterMembers> snap_mm{};
+    std::uint32_t snap_mask = 0;
+  };
+  struct Candidate {
+    Vec3f pos_mm = Vec3f::Zero();
+    Vec3f vel_mm_per_frame = Vec3f::Zero();
+    std::uint32_t source_id = 0;
+    int age = 0;
+    int point = -1;  // this frame
+    bool alive = false;
+  };
+  struct Neighbor {
+    MarkerIndex other = 0;
+    float mean_mm = 0.0F;
+    float std_mm = 0.0F;
+    float tol_mm = 0.0F;
+  };
+
+  void time_update(int advance) noexcept;
+  void own_prediction(Track& t, int advance) noexcept;
+  void associate(const std::int16_t* rows, std::size_t nrows, bool use_pred) noexcept;
+  void best_prediction(std::size_t m) noexcept;
+  bool rigid_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
+  bool constraint_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
+  void repair_swaps() noexcept;
+  float constraint_score(std::size_t m, const Vec3f& pos, int* checked = nullptr) const noexcept;
+  void check_consistency() noexcept;
+  void handle_leftovers() noexcept;
+  void identify_candidates() noexcept;
+  void identify_from_scratch() noexcept;
+  void assign(std::size_t m, int point, std::uint32_t sid) noexcept;
+  void update_tracks() noexcept;
+  void write_output(const PointFrame& in, MarkerFrame& out) noexcept;
+  [[nodiscard]] int tracked_count() const noexcept;
+
+  MarkerModel model_{};
+  EngineConfig config_{};
+  dsp::KalmanParams kalman_{};
+  dsp::AverageVelocityParams avp_params_{};
+  bool configured_ = false;
+  float far_ghost_mm_ = 1000.0F;
+  int max_predict_frames_ = 400;
+  std::array<FixedVector<Neighbor, kMaxNeighbors>, kMaxMarkers> adj_{};
+  std::array<std::int8_t, kMaxMarkers> cluster_of_{};
+  std::array<std::int8_t, kMaxMarkers> member_index_{};
+  std::array<Track, kMaxMarkers> tracks_{};
+  std::array<Candidate, kMaxPoints> cands_{};
+
+  // Per-frame scratch.
+  std::size_t npts_ = 0;
+  std::array<Vec3f, kMaxPoints> pts_{};
+  std::array<std::uint32_t, kMaxPoints> sids_{};
+  std::array<std::int16_t, kMaxPoints> owner_{};  // marker index, -1 free
+  std::array<PointFate, kMaxPoints> fate_{};
+  std::array<std::int16_t, kMaxMarkers + kMaxPoints> uf_{};
+  std::array<std::int16_t, kMaxMarkers> rows_{};
+  std::array<std::int16_t, kMaxMarkers> comp_rows_{};
+  std::array<std::int16_t, kMaxPoints> comp_cols_{};
+  std::array<std::int16_t, kMaxMarkers> row_to_col_{};
+  std::array<float, kMaxAssignRows * kMaxAssignCols> dist_{};
+  std::array<float, kMaxAssignRows * kMaxAssignCols> cost_{};
+  std::array<std::int16_t, kMaxPoints> free_cols_{};
+  int advance_ = 1;
+  FixedVector<std::uint16_t, kMaxMarkers> swaps_;
+  AssignmentSolver solver_;
+  ScratchIdentifier scratch_;
+  FrameCounters counters_{};
+  std::uint64_t frames_ = 0;
+  std::uint64_t last_frame_number_ = 0;
+  std::uint64_t scratch_runs_ = 0;
+  std::uint64_t scratch_frame_ = ~std::uint64_t{0};
+};
+
+}  // namespace core::engine

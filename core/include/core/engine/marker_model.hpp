@@ -1,0 +1,84 @@
+// MarkerModel: what the engine knows about the marker set before it sees a frame: names, rigid
+// clusters (>= 3 markers on one segment with a reference layout), pairwise distance constraints
+// (mean, std) and the measurement noise level. Learned on the host (`gapless model`), stored as
+// TOML (docs/MODEL_FORMAT.md), copied into the engine at configure time.
+// Callers: core::engine::Engine, host_sim model learning / TOML I/O, tests.
+// Cost: fixed capacity, no heap; add_* are O(1), validate() O(constraints + clusters).
+// Units: mm.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "core/fixed_vector.hpp"
+#include "core/limits.hpp"
+#include "core/status.hpp"
+#include "core/types.hpp"
+
+namespace core::engine {
+
+/// Rigid clusters per model; a marker belongs to at most one cluster.
+inline constexpr std::size_t kMaxClusters = 32;
+/// Members of one cluster (a body segment rarely carries more).
+inline constexpr std::size_t kMaxClusterMembers = 12;
+/// Pairwise distance constraints per model.
+inline constexpr std::size_t kMaxConstraints = 1024;
+/// Constraints kept per marker in the engine's adjacency (the tightest ones win).
+inline constexpr std::size_t kMaxNeighbors = 16;
+/// Marker index type inside the model (kMaxMarkers = 128 fits).
+using MarkerIndex = std::uint8_t;
+inline constexpr MarkerIndex kNoMarker = 0xFF;
+
+struct MarkerName {
+  std::array<char, kMaxNameLength + 1> text{};
+};
+
+struct Cluster {
+  FixedVector<MarkerIndex, kMaxClusterMembers> members;
+  /// Reference layout in the cluster's own frame (centroid at the origin), one per member.
+  std::array<Vec3f, kMaxClusterMembers> layout_mm{};
+};
+
+struct DistanceConstraint {
+  MarkerIndex a = 0;
+  MarkerIndex b = 0;
+  float mean_mm = 0.0F;
+  float std_mm = 0.0F;
+};
+
+struct MarkerModel {
+  std::size_t marker_count = 0;
+  std::array<MarkerName, kMaxMarkers> names{};
+  FixedVector<Cluster, kMaxClusters> clusters;
+  FixedVector<DistanceConstraint, kMaxConstraints> constraints;
+  /// Measurement noise, 1 sigma per coordinate (mm).
+  float noise_mm = 1.0F;
+  /// Frame rate of the trial the model was learned from (informative; 0 = unknown).
+  float rate_hz = 0.0F;
+  /// Largest distance between two markers seen in the trial (mm; 0 = unknown). Points much
+  /// farther than this from every measured marker cannot be markers.
+  float extent_mm = 0.0F;
+
+  /// Appends a marker; names longer than kMaxNameLength are truncated. kFull beyond kMaxMarkers.
+  [[nodiscard]] Status add_marker(const char* name) noexcept;
+  /// Appends a cluster of n >= 3 distinct markers that are in no other cluster, with their
+  /// layout (any frame: it is re-centred). kInvalidArgument / kFull otherwise.
+  [[nodiscard]] Status add_cluster(const MarkerIndex* members, const Vec3f* layout_mm,
+                                   std::size_t n) noexcept;
+  /// Appends a constraint between two distinct markers, mean > 0, std > 0.
+  [[nodiscard]] Status add_constraint(MarkerIndex a, MarkerIndex b, float mean_mm,
+                                      float std_mm) noexcept;
+  /// Everything in range and consistent (used after a hand-edited file was loaded).
+  [[nodiscard]] Status validate() const noexcept;
+  /// Index of a marker by exact name; -1 when absent.
+  [[nodiscard]] int find(const char* name) const noexcept;
+  /// Cluster index of a marker; -1 when it is in none.
+  [[nodiscard]] int cluster_of(std::size_t marker) const noexcept;
+  /// A model with markers only: the engine then tracks without identification help.
+  [[nodiscard]] bool has_structure() const noexcept {
+    return !clusters.empty() || !constraints.empty();
+  }
+};
+
+}  // namespace core::engine

@@ -1,0 +1,1029 @@
+#include "core/engine/engine.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/dsp/distance_constraints.hpp"
+#include "core/dsp/rigid_fit.hpp"
+
+namespace core::engine {
+
+const char* to_string(TrackState s) noexcept {
+  switch (s) {
+    case TrackState::kUnseen:
+      return "unseen";
+    case TrackState::kAvailable:
+      return "available";
+    case TrackState::kMissing:
+      return "missing";
+    case TrackState::kBlending:
+      return "blending";
+    case TrackState::kLost:
+      return "lost";
+  }
+  return "unknown";
+}
+
+const char* to_string(PredictionSource s) noexcept {
+  switch (s) {
+    case PredictionSource::kNone:
+      return "none";
+    case PredictionSource::kOwnHistory:
+      return "own";
+    case PredictionSource::kConstraints:
+      return "constraints";
+    case PredictionSource::kRigid:
+      return "rigid";
+  }
+  return "unknown";
+}
+
+namespace {
+
+constexpr int kMaxAdvance = 50;       // frames bridged after dropped input frames
+constexpr int kLongGapReset = 20;     // the Kalman filter restarts after a longer gap
+constexpr float kInnovAlpha = 0.05F;  // EWMA weight of the innovation mean square
+constexpr std::size_t kMaxSwapChecks = 8;
+
+int popcount(std::uint32_t v) noexcept {
+  int n = 0;
+  while (v != 0U) {
+    v &= v - 1U;
+    ++n;
+  }
+  return n;
+}
+
+}  // namespace
+
+Status Engine::configure(const MarkerModel& model, const EngineConfig& config) noexcept {
+  configured_ = false;
+  if (model.validate() != Status::kOk || !(config.rate_hz > 0.0F) || config.blend_frames < 1 ||
+      config.blend_frames > dsp::kMaxBlendFrames || config.avg_velocity_n < 1 ||
+      config.avg_velocity_n >= dsp::kMaxPredictorHistory || !(config.gate_min_mm > 0.0F) ||
+      config.gate_max_mm < config.gate_min_mm || config.confirm_frames < 1 ||
+      config.candidate_max_age < config.confirm_frames || !(config.gate_sigma > 0.0F)) {
+    return Status::kInvalidArgument;
+  }
+  model_ = model;
+  config_ = config;
+  kalman_ = dsp::default_kalman_params(dsp::KalmanOrder::kAcceleration, config.rate_hz);
+  kalman_.measurement_noise_mm = std::max(model.noise_mm, 0.05F);
+  avp_params_ = dsp::AverageVelocityParams{};
+  avp_params_.n_diffs = config.avg_velocity_n;
+  {
+    dsp::Kalman3 probe;
+    dsp::AverageVelocityPredictor avp;
+    dsp::ReappearanceBlend blend;
+    if (probe.configure(kalman_) != Status::kOk || avp.configure(avp_params_) != Status::kOk ||
+        blend.configure(config.blend_frames) != Status::kOk) {
+      return Status::kInvalidArgument;
+    }
+  }
+  max_predict_frames_ = config.max_predict_frames > 0
+                            ? config.max_predict_frames
+                            : static_cast<int>(std::lround(2.0F * config.rate_hz));
+  if (config.far_ghost_mm > 0.0F) {
+    far_ghost_mm_ = config.far_ghost_mm;
+  } else if (model.extent_mm > 0.0F) {
+    far_ghost_mm_ = 1.25F * model.extent_mm + 100.0F;
+  } else {
+    far_ghost_mm_ = 3000.0F;
+  }
+  for (auto& a : adj_) {
+    a.clear();
+  }
+  for (std::size_t m = 0; m < model.marker_count; ++m) {
+    auto& list = adj_[m];
+    for (const DistanceConstraint& c : model.constraints) {
+      if (c.a != m && c.b != m) {
+        continue;
+      }
+      Neighbor nb;
+      nb.other = c.a == m ? c.b : c.a;
+      nb.mean_mm = c.mean_mm;
+      nb.std_mm = c.std_mm;
+      nb.tol_mm = config.constraint_margin_std *
+                      std::sqrt(c.std_mm * c.std_mm + 2.0F * model.noise_mm * model.noise_mm) +
+                  config.constraint_tol_mm;
+      if (!list.full()) {
+        (void)list.push_back(nb);
+        continue;
+      }
+      std::size_t worst = 0;
+      for (std::size_t k = 1; k < list.size(); ++k) {
+        if (list[k].std_mm > list[worst].std_mm) {
+          worst = k;
+        }
+      }
+      if (nb.std_mm < list[worst].std_mm) {
+        list[worst] = nb;
+      }
+    }
+  }
+  cluster_of_.fill(-1);
+  member_index_.fill(-1);
+  for (std::size_t c = 0; c < model.clusters.size(); ++c) {
+    for (std::size_t i = 0; i < model.clusters[c].members.size(); ++i) {
+      cluster_of_[model.clusters[c].members[i]] = static_cast<std::int8_t>(c);
+      member_index_[model.clusters[c].members[i]] = static_cast<std::int8_t>(i);
+    }
+  }
+  ScratchParams sp;
+  sp.margin_std = config.constraint_margin_std;
+  sp.tol_mm = config.constraint_tol_mm;
+  sp.rigid_tol_mm = std::max(10.0F, 6.0F * model.noise_mm);
+  if (scratch_.configure(&model_, sp) != Status::kOk) {
+    return Status::kInvalidArgument;
+  }
+  configured_ = true;
+  reset();
+  return Status::kOk;
+}
+
+void Engine::reset() noexcept {
+  for (std::size_t m = 0; m < kMaxMarkers; ++m) {
+    Track& t = tracks_[m];
+    t.state = TrackState::kUnseen;
+    if (configured_ && m < model_.marker_count) {
+      (void)t.kf.configure(kalman_);
+      (void)t.avp.configure(avp_params_);
+      (void)t.blend.configure(config_.blend_frames);
+    }
+    t.point = -1;
+    t.src = PredictionSource::kNone;
+    t.source_id = 0;
+    t.since_meas = 0;
+    t.gap_before = 0;
+    t.had_output = false;
+    t.snap_mask = 0;
+    t.innov_ms_mm2 = 0.0F;
+    t.since_acquired = 0;
+  }
+  for (Candidate& c : cands_) {
+    c.alive = false;
+  }
+  frames_ = 0;
+  last_frame_number_ = 0;
+  scratch_runs_ = 0;
+  scratch_frame_ = ~std::uint64_t{0};
+}
+
+int Engine::tracked_count() const noexcept {
+  int n = 0;
+  for (std::size_t m = 0; m < model_.marker_count; ++m) {
+    n += tracks_[m].point >= 0 ? 1 : 0;
+  }
+  return n;
+}
+
+void Engine::step(const PointFrame& in, MarkerFrame& out) noexcept {
+  out.frame_number = in.frame_number;
+  out.stamp_us = in.stamp_us;
+  if (!configured_) {
+    out.markers.clear();
+    out.counters = FrameCounters{};
+    out.health = Health::kLost;
+    return;
+  }
+  counters_ = FrameCounters{};
+  swaps_.clear();
+  advance_ = 1;
+  if (frames_ > 0 && in.frame_number > last_frame_number_) {
+    const std::uint64_t d = in.frame_number - last_frame_number_;
+    advance_ = static_cast<int>(std::min<std::uint64_t>(d, kMaxAdvance));
+  }
+  last_frame_number_ = in.frame_number;
+  ++frames_;
+
+  npts_ = std::min(in.points.size(), kMaxPoints);
+  for (std::size_t p = 0; p < npts_; ++p) {
+    pts_[p] = in.points[p].pos_mm;
+    sids_[p] = in.points[p].source_id;
+    owner_[p] = -1;
+    fate_[p] = PointFate::kGhost;
+    if (!pts_[p].allFinite()) {
+      owner_[p] = -2;  // unusable: a ghost by definition
+      ++counters_.ghosts_rejected;
+    }
+  }
+
+  time_update(advance_);
+  std::size_t nrows = 0;
+  for (std::size_t m = 0; m < model_.marker_count; ++m) {
+    const TrackState s = tracks_[m].state;
+    if ((s == TrackState::kAvailable || s == TrackState::kBlending) &&
+        tracks_[m].since_meas == advance_) {
+      rows_[nrows++] = static_cast<std::int16_t>(m);
+    }
+  }
+  associate(rows_.data(), nrows, true);
+  if (nrows == 0 && model_.has_structure()) {
+    // Total loss (nothing was measured in the previous frame): the model's structure labels
+    // the cloud; predictions that drifted for a while would only guess.
+    identify_from_scratch();
+  }
+  nrows = 0;
+  for (std::size_t m = 0; m < model_.marker_count; ++m) {
+    Track& t = tracks_[m];
+    if (t.point >= 0 || t.state == TrackState::kUnseen) {
+      continue;
+    }
+    best_prediction(m);
+    if (t.src != PredictionSource::kNone) {
+      rows_[nrows++] = static_cast<std::int16_t>(m);
+    }
+  }
+  associate(rows_.data(), nrows, true);
+  repair_swaps();
+  check_consistency();
+  handle_leftovers();
+  // Hidden markers whose prediction came before pass 2 may now have better sources (members
+  // identified late); recompute for the output.
+  for (std::size_t m = 0; m < model_.marker_count; ++m) {
+    Track& t = tracks_[m];
+    if (t.point < 0 && t.state != TrackState::kUnseen && t.state != TrackState::kLost) {
+      best_prediction(m);
+    }
+  }
+  update_tracks();
+  write_output(in, out);
+}
+
+void Engine::time_update(int advance) noexcept {
+  for (std::size_t m = 0; m < model_.marker_count; ++m) {
+    Track& t = tracks_[m];
+    t.point = -1;
+    t.gap_before = 0;
+    t.src = PredictionSource::kNone;
+    if (t.state == TrackState::kUnseen) {
+      continue;
+    }
+    t.since_meas += advance;
+    if (t.state == TrackState::kLost) {
+      continue;
+    }
+    for (int k = 0; k < advance; ++k) {
+      t.kf.predict();
+    }
+    own_prediction(t, advance);
+    t.pred_mm = t.own_mm;
+    t.pred_err_mm = t.own_err_mm;
+    t.src = PredictionSource::kOwnHistory;
+    const float noise = model_.noise_mm;
+    const float sigma = std::sqrt(noise * noise + t.own_err_mm * t.own_err_mm);
+    t.gate_mm = std::clamp(config_.gate_sigma * sigma, config_.gate_min_mm, config_.gate_max_mm);
+  }
+}
+
+void Engine::own_prediction(Track& t, int advance) noexcept {
+  const float dt = 1.0F / config_.rate_hz;
+  if (t.since_meas <= advance) {
+    // Measured in the previous step: the filter's one-step prediction, its error from the
+    // recent innovations (how predictable this marker has been).
+    t.own_mm = t.kf.position_mm();
+    const float s = t.kf.position_std_mm();
+    t.own_err_mm = std::sqrt(s * s + t.innov_ms_mm2);
+    return;
+  }
+  const float tk = static_cast<float>(t.since_meas) * dt;
+  const float growth = 0.5F * config_.own_accel_mm_per_s2 * tk * tk;
+  t.own_err_mm =
+      std::min(std::sqrt(t.innov_ms_mm2) + model_.noise_mm + growth, config_.gate_max_mm);
+  if (config_.own_predictor == OwnPredictor::kKalman || !t.avp.frozen()) {
+    t.own_mm = t.kf.position_mm();
+    return;
+  }
+  t.own_mm = t.avp.predict(t.since_meas);
+}
+
+void Engine::best_prediction(std::size_t m) noexcept {
+  Track& t = tracks_[m];
+  if (!t.avp.frozen() && t.avp.size() > 0) {
+    (void)t.avp.freeze();
+  }
+  if (t.state != TrackState::kLost) {
+    own_prediction(t, advance_);
+    if (t.since_meas <= advance_ && config_.own_predictor == OwnPredictor::kAverageVelocity &&
+        t.avp.frozen()) {
+      t.own_mm = t.avp.predict(t.since_meas);
+    }
+  }
+  Vec3f pos = Vec3f::Zero();
+  float err = 0.0F;
+  if (config_.use_rigid && rigid_prediction(m, &pos, &err)) {
+    t.src = PredictionSource::kRigid;
+  } else if (t.state != TrackState::kLost && t.since_meas <= max_predict_frames_ &&
+             config_.use_constraints && constraint_prediction(m, &pos, &err)) {
+    t.src = PredictionSource::kConstraints;
+  } else if (t.state != TrackState::kLost && t.since_meas <= max_predict_frames_) {
+    pos = t.own_mm;
+    err = t.own_err_mm;
+    t.src = PredictionSource::kOwnHistory;
+  } else {
+    t.src = PredictionSource::kNone;
+    return;
+  }
+  t.pred_mm = pos;
+  t.pred_err_mm = err;
+  const float noise = model_.noise_mm;
+  const float sigma = std::sqrt(noise * noise + err * err);
+  t.gate_mm = std::clamp(config_.gate_sigma * sigma, config_.gate_min_mm, config_.gate_max_mm);
+}
+
+namespace {
+
+// Rigid fit that survives one bad member (a ghost taken by a cluster mate): when the residual
+// is high and a member can be spared, the fit leaving out the worst member is used.
+dsp::RigidFitResult robust_fit(const Vec3f* ref, const Vec3f* obs, std::size_t count,
+                               std::uint32_t mask, float ok_rms_mm) noexcept {
+  dsp::RigidFitResult best = dsp::fit_rigid(ref, obs, count, mask);
+  if (best.status != dsp::RigidFitStatus::kOk || best.rms_residual_mm <= ok_rms_mm ||
+      popcount(mask) < 4) {
+    return best;
+  }
+  for (std::size_t i = 0; i < count; ++i) {
+    if ((mask & (1U << i)) == 0U) {
+      continue;
+    }
+    const dsp::RigidFitResult f = dsp::fit_rigid(ref, obs, count, mask & ~(1U << i));
+    if (f.status == dsp::RigidFitStatus::kOk && f.rms_residual_mm < best.rms_residual_mm) {
+      best = f;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+bool Engine::rigid_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept {
+  const int c = cluster_of_[m];
+  if (c < 0) {
+    return false;
+  }
+  const Cluster& cl = model_.clusters[static_cast<std::size_t>(c)];
+  const auto self = static_cast<std::size_t>(member_index_[m]);
+  std::array<Vec3f, kMaxClusterMembers> obs{};
+  std::uint32_t visible = 0;
+  for (std::size_t i = 0; i < cl.members.size(); ++i) {
+    const int p = tracks_[cl.members[i]].point;
+    if (i != self && p >= 0) {
+      obs[i] = pts_[static_cast<std::size_t>(p)];
+      visible |= 1U << i;
+    }
+  }
+  const Track& t = tracks_[m];
+  const float ok_rms = 2.0F * model_.noise_mm + 2.0F;
+  const std::uint32_t common = visible & t.snap_mask & ~(1U << self);
+  if (popcount(common) >= 3 && t.state != TrackState::kLost) {
+    // The layout as it was when this marker was last seen (follows skin and subject).
+    const dsp::RigidFitResult fit =
+        robust_fit(t.snap_mm.data(), obs.data(), cl.members.size(), common, ok_rms);
+    if (fit.status == dsp::RigidFitStatus::kOk) {
+      *pos = fit.transform.apply(t.snap_mm[self]);
+      *err = model_.noise_mm + 2.0F * fit.rms_residual_mm;
+      return true;
+    }
+  }
+  if (popcount(visible) >= 3) {
+    const dsp::RigidFitResult fit =
+        robust_fit(cl.layout_mm.data(), obs.data(), cl.members.size(), visible, ok_rms);
+    if (fit.status == dsp::RigidFitStatus::kOk) {
+      *pos = fit.transform.apply(cl.layout_mm[self]);
+      *err = 2.0F * model_.noise_mm + 2.0F * fit.rms_residual_mm;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool Engine::constraint_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept {
+  const Track& t = tracks_[m];
+  dsp::NeighbourList list;
+  float max_std = 0.0F;
+  for (const Neighbor& nb : adj_[m]) {
+    const int p = tracks_[nb.other].point;
+    if (p < 0) {
+      continue;
+    }
+    dsp::DistanceConstraint c;
+    c.neighbour_mm = pts_[static_cast<std::size_t>(p)];
+    c.mean_mm = nb.mean_mm;
+    c.std_mm = nb.std_mm;
+    max_std = std::max(max_std, nb.std_mm);
+    if (list.push_back(c) != Status::kOk) {
+      break;
+    }
+  }
+  if (list.empty()) {
+    return false;
+  }
+  const dsp::DistanceCorrectionResult r = dsp::correct_distances(t.own_mm, list);
+  *pos = r.pos_mm;
+  *err = t.own_err_mm;
+  if (list.size() >= 3) {
+    *err = std::min(t.own_err_mm, 2.0F * model_.noise_mm + 3.0F * max_std + 5.0F);
+  }
+  return true;
+}
+
+void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_pred*/) noexcept {
+  std::size_t ncols = 0;
+  for (std::size_t p = 0; p < npts_; ++p) {
+    if (owner_[p] == -1) {
+      free_cols_[ncols++] = static_cast<std::int16_t>(p);
+    }
+  }
+  if (nrows == 0 || ncols == 0) {
+    return;
+  }
+  // Gating into a dense normalised cost matrix and a union-find over rows + columns.
+  const std::size_t nodes = nrows + ncols;
+  for (std::size_t k = 0; k < nodes; ++k) {
+    uf_[k] = static_cast<std::int16_t>(k);
+  }
+  auto find = [this](std::size_t x) {
+    while (static_cast<std::size_t>(uf_[x]) != x) {
+      uf_[x] = uf_[static_cast<std::size_t>(uf_[x])];
+      x = static_cast<std::size_t>(uf_[x]);
+    }
+    return x;
+  };
+  for (std::size_t r = 0; r < nrows; ++r) {
+    const Track& t = tracks_[static_cast<std::size_t>(rows[r])];
+    const float g = t.gate_mm;
+    for (std::size_t c = 0; c < ncols; ++c) {
+      const auto p = static_cast<std::size_t>(free_cols_[c]);
+      const float d = (pts_[p] - t.pred_mm).norm();
+      float cost = kNoEdge;
+      if (d < g) {
+        cost = (d / g) * (d / g);
+        if (sids_[p] != 0 && sids_[p] == t.source_id) {
+          cost -= config_.source_id_bonus;
+        }
+        const std::size_t a = find(r);
+        const std::size_t b = find(nrows + c);
+        if (a != b) {
+          uf_[a] = static_cast<std::int16_t>(b);
+        }
+      }
+      dist_[r * ncols + c] = cost;
+    }
+  }
+  // Solve each component separately (most are a single marker and its point).
+  std::array<std::uint8_t, kMaxMarkers + kMaxPoints> done{};
+  for (std::size_t r0 = 0; r0 < nrows; ++r0) {
+    const std::size_t root = find(r0);
+    if (done[root] != 0) {
+      continue;
+    }
+    done[root] = 1;
+    std::size_t cr = 0;
+    std::size_t cc = 0;
+    for (std::size_t r = 0; r < nrows; ++r) {
+      if (find(r) == root) {
+        comp_rows_[cr++] = static_cast<std::int16_t>(r);
+      }
+    }
+    for (std::size_t c = 0; c < ncols; ++c) {
+      if (find(nrows + c) == root) {
+        comp_cols_[cc++] = static_cast<std::int16_t>(c);
+      }
+    }
+    if (cc == 0) {
+      continue;
+    }
+    for (std::size_t i = 0; i < cr; ++i) {
+      for (std::size_t j = 0; j < cc; ++j) {
+        cost_[i * cc + j] = dist_[static_cast<std::size_t>(comp_rows_[i]) * ncols +
+                                  static_cast<std::size_t>(comp_cols_[j])];
+      }
+    }
+    (void)solver_.solve(cost_.data(), cr, cc, 1.0F, row_to_col_.data());
+    for (std::size_t i = 0; i < cr; ++i) {
+      if (row_to_col_[i] < 0) {
+        continue;
+      }
+      const auto m = static_cast<std::size_t>(rows[static_cast<std::size_t>(comp_rows_[i])]);
+      const auto c = static_cast<std::size_t>(comp_cols_[static_cast<std::size_t>(row_to_col_[i])]);
+      assign(m, free_cols_[c], sids_[static_cast<std::size_t>(free_cols_[c])]);
+    }
+  }
+}
+
+void Engine::assign(std::size_t m, int point, std::uint32_t /*sid*/) noexcept {
+  tracks_[m].point = point;
+  owner_[static_cast<std::size_t>(point)] = static_cast<std::int16_t>(m);
+  fate_[static_cast<std::size_t>(point)] = PointFate::kAssigned;
+}
+
+float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked) const noexcept {
+  // Number of measured neighbours whose distance is outside the tolerance.
+  float bad = 0.0F;
+  int n = 0;
+  for (const Neighbor& nb : adj_[m]) {
+    const int p = tracks_[nb.other].point;
+    if (p < 0) {
+      continue;
+    }
+    ++n;
+    const float d = (pts_[static_cast<std::size_t>(p)] - pos).norm();
+    if (std::fabs(d - nb.mean_mm) > nb.tol_mm) {
+      bad += 1.0F;
+    }
+  }
+  if (checked != nullptr) {
+    *checked = n;
+  }
+  return bad;
+}
+
+void Engine::check_consistency() noexcept {
+  // A provisional marker (re-acquired lately, through a wide gate) that breaks its distance
+  // constraints took a ghost or another marker's point: drop the assignment. Established
+  // tracks need a majority of broken constraints (skin motion, loose model).
+  if (model_.constraints.empty()) {
+    return;
+  }
+  for (std::size_t m = 0; m < model_.marker_count; ++m) {
+    Track& t = tracks_[m];
+    if (t.point < 0) {
+      continue;
+    }
+    int checked = 0;
+    const float bad = constraint_score(m, pts_[static_cast<std::size_t>(t.point)], &checked);
+    const bool provisional =
+        t.state != TrackState::kAvailable || t.since_acquired < config_.provisional_frames;
+    const bool drop = provisional ? bad >= 1.0F && 2.0F * bad >= static_cast<float>(checked)
+                                  : bad >= 2.0F && 2.0F * bad > static_cast<float>(checked);
+    if (drop) {
+      owner_[static_cast<std::size_t>(t.point)] = -1;
+      fate_[static_cast<std::size_t>(t.point)] = PointFate::kGhost;
+      t.point = -1;
+    }
+  }
+}
+
+void Engine::repair_swaps() noexcept {
+  const std::size_t n = model_.marker_count;
+  // (a) The capture system exchanged two source ids while geometry kept the markers apart.
+  for (std::size_t a = 0; a < n; ++a) {
+    const Track& ta = tracks_[a];
+    if (ta.point < 0 || ta.source_id == 0) {
+      continue;
+    }
+    const std::uint32_t sa = sids_[static_cast<std::size_t>(ta.point)];
+    if (sa == 0 || sa == ta.source_id) {
+      continue;
+    }
+    for (std::size_t b = a + 1; b < n; ++b) {
+      const Track& tb = tracks_[b];
+      if (tb.point >= 0 && tb.source_id == sa &&
+          sids_[static_cast<std::size_t>(tb.point)] == ta.source_id) {
+        ++counters_.swaps_repaired;
+        (void)swaps_.push_back(static_cast<std::uint16_t>(a));
+        break;
+      }
+    }
+  }
+  // (b) The engine itself followed a swap: a marker breaks its distance constraints and the
+  // exchange with a nearby marker repairs both.
+  if (model_.constraints.empty()) {
+    return;
+  }
+  std::size_t checks = 0;
+  for (std::size_t a = 0; a < n && checks < kMaxSwapChecks; ++a) {
+    Track& ta = tracks_[a];
+    if (ta.point < 0) {
+      continue;
+    }
+    const Vec3f pa = pts_[static_cast<std::size_t>(ta.point)];
+    const float bad_a = constraint_score(a, pa);
+    if (bad_a < 2.0F) {
+      continue;
+    }
+    ++checks;
+    std::size_t best = n;
+    float best_gain = 1.5F;
+    for (std::size_t b = 0; b < n; ++b) {
+      Track& tb = tracks_[b];
+      if (b == a || tb.point < 0) {
+        continue;
+      }
+      const Vec3f pb = pts_[static_cast<std::size_t>(tb.point)];
+      if ((pb - pa).norm() > config_.gate_max_mm) {
+        continue;
+      }
+      const float now = bad_a + constraint_score(b, pb);
+      const float swapped_a = constraint_score(a, pb);
+      if (swapped_a > 0.0F) {
+        continue;
+      }
+      const float swapped = swapped_a + constraint_score(b, pa);
+      if (now - swapped > best_gain) {
+        best_gain = now - swapped;
+        best = b;
+      }
+    }
+    if (best < n) {
+      Track& tb = tracks_[best];
+      const int pa_i = ta.point;
+      ta.point = tb.point;
+      tb.point = pa_i;
+      owner_[static_cast<std::size_t>(ta.point)] = static_cast<std::int16_t>(a);
+      owner_[static_cast<std::size_t>(tb.point)] = static_cast<std::int16_t>(best);
+      ++counters_.relabels;
+      (void)swaps_.push_back(static_cast<std::uint16_t>(a));
+    }
+  }
+}
+
+void Engine::handle_leftovers() noexcept {
+  const std::size_t n = model_.marker_count;
+  if (tracked_count() == 0) {
+    identify_from_scratch();
+  }
+  int measured = tracked_count();
+  const int missing = static_cast<int>(n) - measured;
+  int alive = 0;
+  for (Candidate& c : cands_) {
+    c.point = -1;
+    alive += c.alive ? 1 : 0;
+  }
+  // Match free points to the live candidates: same source id first, then nearest.
+  for (std::size_t p = 0; p < npts_; ++p) {
+    if (owner_[p] != -1) {
+      continue;
+    }
+    if (missing == 0) {
+      owner_[p] = -2;  // every marker is measured: an extra point is a ghost
+      ++counters_.ghosts_rejected;
+      continue;
+    }
+    if (measured > 0) {
+      float nearest = 1.0e30F;
+      for (std::size_t m = 0; m < n; ++m) {
+        if (tracks_[m].point >= 0) {
+          nearest = std::min(nearest, (pts_[tracks_[m].point] - pts_[p]).norm());
+        }
+      }
+      if (nearest > far_ghost_mm_) {
+        owner_[p] = -2;  // far from every marker
+        ++counters_.ghosts_rejected;
+        continue;
+      }
+    }
+    std::size_t best = kMaxPoints;
+    float best_d = 0.5F * config_.gate_max_mm;
+    for (std::size_t k = 0; k < kMaxPoints; ++k) {
+      Candidate& c = cands_[k];
+      if (!c.alive || c.point >= 0) {
+        continue;
+      }
+      const Vec3f expect = c.pos_mm + c.vel_mm_per_frame * static_cast<float>(advance_);
+      float d = (pts_[p] - expect).norm();
+      if (sids_[p] != 0 && sids_[p] == c.source_id) {
+        d *= 0.25F;
+      }
+      if (d < best_d) {
+        best_d = d;
+        best = k;
+      }
+    }
+    if (best == kMaxPoints) {
+      if (alive >= missing + 2) {
+        owner_[p] = -2;  // more points than the model has markers to give them to
+        ++counters_.ghosts_rejected;
+        continue;
+      }
+      for (std::size_t k = 0; k < kMaxPoints; ++k) {
+        if (!cands_[k].alive) {
+          best = k;
+          cands_[k] = Candidate{};
+          cands_[k].alive = true;
+          cands_[k].pos_mm = pts_[p];
+          cands_[k].source_id = sids_[p];
+          ++alive;
+          break;
+        }
+      }
+      if (best == kMaxPoints) {
+        owner_[p] = -2;
+        ++counters_.ghosts_rejected;
+        continue;
+      }
+    } else {
+      Candidate& c = cands_[best];
+      c.vel_mm_per_frame = (pts_[p] - c.pos_mm) / static_cast<float>(advance_);
+      c.pos_mm = pts_[p];
+      c.source_id = sids_[p];
+    }
+    cands_[best].point = static_cast<int>(p);
+    ++cands_[best].age;
+    owner_[p] = -3;
+    fate_[p] = PointFate::kCandidate;
+  }
+  for (Candidate& c : cands_) {
+    if (c.alive && c.point < 0) {
+      c.alive = false;  // a real marker that reappeared stays visible; flicker is ghosting
+    }
+  }
+  identify_candidates();
+  for (std::size_t p = 0; p < npts_; ++p) {
+    if (fate_[p] == PointFate::kCandidate) {
+      ++counters_.unassigned_points;
+    }
+  }
+}
+
+void Engine::identify_candidates() noexcept {
+  const std::size_t n = model_.marker_count;
+  std::array<Vec3f, kMaxPoints> cpos{};
+  std::array<std::int16_t, kMaxPoints> cidx{};
+  std::size_t nc = 0;
+  for (std::size_t k = 0; k < kMaxPoints; ++k) {
+    const Candidate& c = cands_[k];
+    if (c.alive && c.point >= 0 && c.age >= config_.confirm_frames) {
+      cpos[nc] = c.pos_mm;
+      cidx[nc] = static_cast<std::int16_t>(k);
+      ++nc;
+    }
+  }
+  if (nc == 0) {
+    return;
+  }
+  auto take = [&](std::size_t m, std::size_t ci) {
+    Candidate& c = cands_[static_cast<std::size_t>(cidx[ci])];
+    const auto p = static_cast<std::size_t>(c.point);
+    owner_[p] = -1;
+    assign(m, c.point, sids_[p]);
+    c.alive = false;
+    ++counters_.new_tracks;
+  };
+  std::array<std::uint8_t, kMaxPoints> taken{};
+  if (model_.has_structure()) {
+    std::array<Vec3f, kMaxMarkers> anchor{};
+    std::array<std::uint8_t, kMaxMarkers> anchored{};
+    bool any = false;
+    for (std::size_t m = 0; m < n; ++m) {
+      if (tracks_[m].point >= 0) {
+        anchor[m] = pts_[static_cast<std::size_t>(tracks_[m].point)];
+        anchored[m] = 1;
+        any = true;
+      }
+    }
+    if (any) {
+      std::array<std::int16_t, kMaxMarkers> pom{};
+      (void)scratch_.identify(anchor.data(), anchored.data(), cpos.data(), nc, false,
+                              config_.scratch_budget, pom.data());
+      for (std::size_t m = 0; m < n; ++m) {
+        if (pom[m] >= 0) {
+          taken[static_cast<std::size_t>(pom[m])] = 1;
+          take(m, static_cast<std::size_t>(pom[m]));
+        }
+      }
+    }
+  }
+  // Markers the structure cannot place (no model, or no constraints to a measured marker):
+  // an unseen slot first (new marker, the study's behaviour), else the nearest prediction.
+  for (std::size_t ci = 0; ci < nc; ++ci) {
+    if (taken[ci] != 0) {
+      continue;
+    }
+    std::size_t target = n;
+    float best = 1.0e30F;
+    for (std::size_t m = 0; m < n; ++m) {
+      const Track& t = tracks_[m];
+      if (t.point >= 0) {
+        continue;
+      }
+      bool constrained = false;
+      if (model_.has_structure()) {
+        for (const Neighbor& nb : adj_[m]) {
+          if (tracks_[nb.other].point >= 0) {
+            constrained = true;  // had its chance in the structured search
+            break;
+          }
+        }
+      }
+      if (constrained) {
+        continue;
+      }
+      float d = 1.0e30F;
+      const std::uint32_t sid = cands_[static_cast<std::size_t>(cidx[ci])].source_id;
+      if (t.state == TrackState::kUnseen && sid == m + 1) {
+        d = 1.0e19F;  // the slot its source id names
+      } else if (t.state == TrackState::kUnseen) {
+        d = 1.0e20F + static_cast<float>(m);  // after every predicted marker, in slot order
+      } else if (t.src != PredictionSource::kNone) {
+        d = (cpos[ci] - t.pred_mm).norm();
+        if (d > 2.0F * config_.gate_max_mm) {
+          continue;
+        }
+      } else {
+        d = 1.0e10F + (cpos[ci] - t.last_meas_mm).norm();
+      }
+      if (d < best) {
+        best = d;
+        target = m;
+      }
+    }
+    if (target < n) {
+      take(target, ci);
+      taken[ci] = 1;
+    }
+  }
+  for (std::size_t ci = 0; ci < nc; ++ci) {
+    Candidate& c = cands_[static_cast<std::size_t>(cidx[ci])];
+    if (taken[ci] == 0 && c.age >= config_.candidate_max_age) {
+      const auto p = static_cast<std::size_t>(c.point);
+      owner_[p] = -2;
+      fate_[p] = PointFate::kGhost;
+      ++counters_.ghosts_rejected;
+      c.alive = false;
+    }
+  }
+}
+
+void Engine::identify_from_scratch() noexcept {
+  if (scratch_frame_ == frames_) {
+    return;  // at most one search per frame (bounded cost)
+  }
+  scratch_frame_ = frames_;
+  const std::size_t n = model_.marker_count;
+  std::array<Vec3f, kMaxPoints> fp{};
+  std::array<std::int16_t, kMaxPoints> fi{};
+  std::size_t nf = 0;
+  for (std::size_t p = 0; p < npts_; ++p) {
+    if (owner_[p] == -1) {
+      fp[nf] = pts_[p];
+      fi[nf] = static_cast<std::int16_t>(p);
+      ++nf;
+    }
+  }
+  if (nf == 0) {
+    return;
+  }
+  if (!model_.has_structure()) {
+    // Nothing to identify with: the points become the markers in slot order (start-up only).
+    bool all_unseen = true;
+    for (std::size_t m = 0; m < n; ++m) {
+      all_unseen = all_unseen && tracks_[m].state == TrackState::kUnseen;
+    }
+    if (!all_unseen) {
+      return;
+    }
+    // A source id s in 1..n names slot s-1 (files: column index + 1); the others fill the
+    // remaining slots in order.
+    std::array<std::uint8_t, kMaxPoints> done{};
+    for (std::size_t k = 0; k < nf; ++k) {
+      const std::uint32_t sid = sids_[static_cast<std::size_t>(fi[k])];
+      if (sid >= 1 && sid <= n && tracks_[sid - 1].point < 0) {
+        assign(sid - 1, fi[k], sid);
+        ++counters_.new_tracks;
+        done[k] = 1;
+      }
+    }
+    std::size_t slot = 0;
+    for (std::size_t k = 0; k < nf; ++k) {
+      if (done[k] != 0) {
+        continue;
+      }
+      while (slot < n && tracks_[slot].point >= 0) {
+        ++slot;
+      }
+      if (slot == n) {
+        break;
+      }
+      assign(slot, fi[k], sids_[static_cast<std::size_t>(fi[k])]);
+      ++counters_.new_tracks;
+    }
+    return;
+  }
+  if (nf < 3 && n >= 3) {
+    return;
+  }
+  ++scratch_runs_;
+  std::array<std::int16_t, kMaxMarkers> pom{};
+  const ScratchResult r =
+      scratch_.identify(nullptr, nullptr, fp.data(), nf, true, config_.scratch_budget, pom.data());
+  if (r.labeled < std::min(3, static_cast<int>(n))) {
+    return;
+  }
+  for (std::size_t m = 0; m < n; ++m) {
+    if (pom[m] >= 0) {
+      const std::int16_t p = fi[static_cast<std::size_t>(pom[m])];
+      assign(m, p, sids_[static_cast<std::size_t>(p)]);
+      ++counters_.new_tracks;
+    }
+  }
+}
+
+void Engine::update_tracks() noexcept {
+  const std::size_t n = model_.marker_count;
+  for (std::size_t m = 0; m < n; ++m) {
+    Track& t = tracks_[m];
+    if (t.point >= 0) {
+      const auto p = static_cast<std::size_t>(t.point);
+      const Vec3f z = pts_[p];
+      t.meas_mm = z;
+      const TrackState prev = t.state;
+      const bool fresh = prev == TrackState::kUnseen || prev == TrackState::kLost;
+      t.gap_before = fresh ? 0 : std::max(0, t.since_meas - 1);
+      if (fresh || t.gap_before > kLongGapReset) {
+        t.kf.reset(z);
+        t.avp.reset();
+        t.innov_ms_mm2 = 0.0F;
+      } else {
+        t.kf.update(z);
+        const Vec3f inn = t.kf.last_innovation_mm();
+        if (t.gap_before == 0) {
+          t.innov_ms_mm2 += kInnovAlpha * (inn.squaredNorm() / 3.0F - t.innov_ms_mm2);
+        }
+        // Keep the average-velocity history consecutive across a short gap.
+        for (int k = 1; k <= t.gap_before && t.avp.size() > 0; ++k) {
+          const float a = static_cast<float>(k) / static_cast<float>(t.gap_before + 1);
+          t.avp.push(t.last_meas_mm + a * (z - t.last_meas_mm));
+        }
+      }
+      t.avp.push(z);
+      const bool reappeared = !fresh && t.gap_before > 0 && t.had_output;
+      if (reappeared && config_.blend_frames > 1) {
+        t.blend.start(t.out_mm);
+        t.state = TrackState::kBlending;
+      } else if (t.state == TrackState::kBlending && t.blend.active()) {
+        t.state = TrackState::kBlending;
+      } else {
+        t.state = TrackState::kAvailable;
+      }
+      if (sids_[p] != 0) {
+        t.source_id = sids_[p];  // continued elsewhere when it changed
+      }
+      t.last_meas_mm = z;
+      t.since_meas = 0;
+      t.since_acquired = (fresh || t.gap_before > 0) ? 0 : t.since_acquired + 1;
+      const int c = cluster_of_[m];
+      if (c >= 0) {
+        const Cluster& cl = model_.clusters[static_cast<std::size_t>(c)];
+        t.snap_mask = 0;
+        for (std::size_t i = 0; i < cl.members.size(); ++i) {
+          const int q = tracks_[cl.members[i]].point;
+          if (q >= 0) {
+            t.snap_mm[i] = pts_[static_cast<std::size_t>(q)];
+            t.snap_mask |= 1U << i;
+          }
+        }
+      }
+      continue;
+    }
+    if (t.state == TrackState::kUnseen) {
+      continue;
+    }
+    if (t.state != TrackState::kLost) {
+      t.kf.update_missing();
+    }
+    t.blend.cancel();
+    t.state = t.src == PredictionSource::kNone ? TrackState::kLost : TrackState::kMissing;
+  }
+}
+
+void Engine::write_output(const PointFrame& in, MarkerFrame& out) noexcept {
+  (void)in;
+  const std::size_t n = model_.marker_count;
+  (void)out.markers.resize(n);
+  for (std::size_t m = 0; m < n; ++m) {
+    Track& t = tracks_[m];
+    MarkerSample& s = out.markers[m];
+    if (t.point >= 0) {
+      const Vec3f data = config_.smooth_output ? t.kf.position_mm() : t.meas_mm;
+      s.expected_error_mm = config_.smooth_output ? t.kf.position_std_mm() : model_.noise_mm;
+      if (t.state == TrackState::kBlending) {
+        s.pos_mm = t.blend.step(data);
+        s.state = MarkerState::kBlended;
+        s.expected_error_mm = std::max(s.expected_error_mm, (s.pos_mm - data).norm());
+        if (!t.blend.active()) {
+          t.state = TrackState::kAvailable;
+        }
+      } else {
+        s.pos_mm = data;
+        s.state = MarkerState::kMeasured;
+      }
+    } else if (t.src != PredictionSource::kNone) {
+      s.pos_mm = t.pred_mm;
+      s.state = MarkerState::kPredicted;
+      s.expected_error_mm = t.pred_err_mm;
+    } else {
+      s.pos_mm = Vec3f::Zero();
+      s.state = MarkerState::kMissing;
+      s.expected_error_mm = 0.0F;
+    }
+    t.had_output = has_position(s.state);
+    if (t.had_output) {
+      t.out_mm = s.pos_mm;
+    }
+  }
+  out.counters = counters_;
+  out.health = summarize_health(out, config_.degraded_share);
+}
+
+}  // namespace core::engine

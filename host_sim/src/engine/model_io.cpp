@@ -1,0 +1,493 @@
+#include "host_sim/engine/model_io.hpp"
+
+#include <toml++/toml.h>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <vector>
+
+#include "core/dsp/distance_constraints.hpp"
+#include "core/dsp/rigid_fit.hpp"
+#include "host_sim/error.hpp"
+#include "host_sim/io/recording_io.hpp"
+
+namespace host_sim::engine {
+
+using core::engine::MarkerIndex;
+using core::engine::MarkerModel;
+
+std::string marker_name(const MarkerModel& m, std::size_t i) {
+  return std::string(m.names[i].text.data());
+}
+
+namespace {
+
+bool is_unlabeled(const std::string& name) {
+  return name.empty() || name[0] == '*';
+}
+
+double estimate_noise_mm(const Recording& r, const std::vector<std::size_t>& cols, std::size_t f0,
+                         std::size_t f1) {
+  // e = x[t] - (x[t-1] + x[t+1]) / 2 has variance 1.5 sigma^2 for white noise; the median of
+  // |e| is robust to the motion that leaks in at low rates.
+  std::vector<float> e;
+  for (std::size_t c : cols) {
+    for (std::size_t f = f0 + 1; f + 1 < f1; f += 1) {
+      if (!r.has(f - 1, c) || !r.has(f, c) || !r.has(f + 1, c)) {
+        continue;
+      }
+      const Eigen::Vector3f d = r.pos(f, c) - 0.5F * (r.pos(f - 1, c) + r.pos(f + 1, c));
+      for (int k = 0; k < 3; ++k) {
+        e.push_back(std::fabs(d[k]));
+      }
+    }
+  }
+  if (e.empty()) {
+    return 1.0;
+  }
+  std::nth_element(e.begin(), e.begin() + static_cast<std::ptrdiff_t>(e.size() / 2), e.end());
+  const double med = e[e.size() / 2];
+  return std::clamp(med / 0.6745 / std::sqrt(1.5), 0.1, 5.0);
+}
+
+}  // namespace
+
+MarkerModel names_only_model(const Recording& r, float noise_mm) {
+  MarkerModel m;
+  for (std::size_t i = 0; i < r.marker_count() && i < core::kMaxMarkers; ++i) {
+    if (m.add_marker(r.names[i].c_str()) != core::Status::kOk) {
+      throw Error("model: cannot add marker '" + r.names[i] + "'");
+    }
+  }
+  m.noise_mm = noise_mm;
+  m.rate_hz = static_cast<float>(r.rate_hz);
+  return m;
+}
+
+MarkerModel learn_model(const Recording& r, const LearnOptions& o) {
+  std::vector<std::size_t> cols;
+  for (std::size_t i = 0; i < r.marker_count(); ++i) {
+    if (!is_unlabeled(r.names[i])) {
+      cols.push_back(i);
+    }
+  }
+  if (cols.empty()) {
+    throw Error("model: the recording has no labeled markers (all columns are unlabeled '*N')");
+  }
+  if (cols.size() > core::kMaxMarkers) {
+    throw Error("model: " + std::to_string(cols.size()) + " labeled markers, at most " +
+                std::to_string(core::kMaxMarkers) + " supported");
+  }
+  const std::size_t f0 = std::min(o.first_frame, r.frame_count());
+  const std::size_t f1 =
+      o.last_frame == 0 ? r.frame_count() : std::min(o.last_frame, r.frame_count());
+  if (f1 <= f0 + 2) {
+    throw Error("model: fewer than 3 frames to learn from");
+  }
+  const std::size_t n = cols.size();
+  MarkerModel m;
+  for (std::size_t c : cols) {
+    if (m.add_marker(r.names[c].c_str()) != core::Status::kOk) {
+      throw Error("model: cannot add marker '" + r.names[c] + "'");
+    }
+  }
+  m.rate_hz = static_cast<float>(r.rate_hz);
+  m.noise_mm = static_cast<float>(estimate_noise_mm(r, cols, f0, f1));
+
+  // Pair statistics.
+  std::vector<core::dsp::DistanceStats> stats(n * n);
+  std::vector<std::size_t> seen(n, 0);
+  double extent = 0.0;
+  for (std::size_t f = f0; f < f1; ++f) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!r.has(f, cols[i])) {
+        continue;
+      }
+      ++seen[i];
+      const Eigen::Vector3f pi = r.pos(f, cols[i]);
+      for (std::size_t j = i + 1; j < n; ++j) {
+        if (!r.has(f, cols[j])) {
+          continue;
+        }
+        const double d = static_cast<double>((r.pos(f, cols[j]) - pi).norm());
+        stats[i * n + j].add(d);
+        extent = std::max(extent, d);
+      }
+    }
+  }
+  m.extent_mm = static_cast<float>(extent);
+  auto usable = [&](std::size_t i, std::size_t j) {
+    const std::size_t a = std::min(i, j);
+    const std::size_t b = std::max(i, j);
+    const auto& s = stats[a * n + b];
+    const std::size_t both = std::min(seen[a], seen[b]);
+    return both > 2 && s.count() >= 3 &&
+           static_cast<double>(s.count()) >= o.min_covisible_share * static_cast<double>(both) &&
+           s.mean_mm() > 1.0F;
+  };
+  auto pair_std = [&](std::size_t i, std::size_t j) {
+    return static_cast<double>(stats[std::min(i, j) * n + std::max(i, j)].std_mm());
+  };
+  auto pair_mean = [&](std::size_t i, std::size_t j) {
+    return static_cast<double>(stats[std::min(i, j) * n + std::max(i, j)].mean_mm());
+  };
+  auto rigid = [&](std::size_t i, std::size_t j) {
+    return usable(i, j) &&
+           pair_std(i, j) < std::max(o.cluster_std_mm, o.cluster_std_rel * pair_mean(i, j));
+  };
+
+  // Clusters: greedy cliques of rigid pairs, most connected marker first.
+  std::vector<int> cluster_of(n, -1);
+  for (;;) {
+    std::size_t seed = n;
+    std::size_t best_deg = 1;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (cluster_of[i] >= 0) {
+        continue;
+      }
+      std::size_t deg = 0;
+      for (std::size_t j = 0; j < n; ++j) {
+        deg += (j != i && cluster_of[j] < 0 && rigid(i, j)) ? 1 : 0;
+      }
+      if (deg > best_deg) {
+        best_deg = deg;
+        seed = i;
+      }
+    }
+    if (seed == n || m.clusters.full()) {
+      break;
+    }
+    std::vector<std::size_t> members{seed};
+    for (;;) {
+      std::size_t add = n;
+      double add_score = 1e30;
+      for (std::size_t j = 0; j < n; ++j) {
+        if (cluster_of[j] >= 0 || std::find(members.begin(), members.end(), j) != members.end()) {
+          continue;
+        }
+        bool all = true;
+        double score = 0.0;
+        for (std::size_t k : members) {
+          all = all && rigid(j, k);
+          score += pair_std(j, k);
+        }
+        if (all && score < add_score) {
+          add_score = score;
+          add = j;
+        }
+      }
+      if (add == n || members.size() >= core::engine::kMaxClusterMembers) {
+        break;
+      }
+      members.push_back(add);
+    }
+    if (members.size() < 3) {
+      cluster_of[seed] = -2;  // no cluster around it; do not seed from it again
+      continue;
+    }
+    // Layout: Procrustes mean over frames where the whole cluster is visible.
+    std::vector<std::size_t> frames;
+    for (std::size_t f = f0; f < f1; ++f) {
+      bool all = true;
+      for (std::size_t k : members) {
+        all = all && r.has(f, cols[k]);
+      }
+      if (all) {
+        frames.push_back(f);
+      }
+    }
+    if (frames.empty()) {
+      cluster_of[seed] = -2;
+      continue;
+    }
+    const std::size_t step = std::max<std::size_t>(1, frames.size() / 400);
+    std::vector<core::Vec3f> ref(members.size());
+    for (std::size_t k = 0; k < members.size(); ++k) {
+      ref[k] = r.pos(frames[frames.size() / 2], cols[members[k]]);
+    }
+    for (int iter = 0; iter < 2; ++iter) {
+      std::vector<core::Vec3f> acc(members.size(), core::Vec3f::Zero());
+      std::size_t used = 0;
+      for (std::size_t fi = 0; fi < frames.size(); fi += step) {
+        std::vector<core::Vec3f> obs(members.size());
+        for (std::size_t k = 0; k < members.size(); ++k) {
+          obs[k] = r.pos(frames[fi], cols[members[k]]);
+        }
+        const auto mask = static_cast<std::uint32_t>((1U << members.size()) - 1U);
+        const core::dsp::RigidFitResult fit =
+            core::dsp::fit_rigid(ref.data(), obs.data(), members.size(), mask);
+        if (fit.status != core::dsp::RigidFitStatus::kOk) {
+          continue;
+        }
+        for (std::size_t k = 0; k < members.size(); ++k) {
+          acc[k] += fit.transform.rotation.transpose() * (obs[k] - fit.transform.translation_mm);
+        }
+        ++used;
+      }
+      if (used == 0) {
+        break;
+      }
+      for (std::size_t k = 0; k < members.size(); ++k) {
+        ref[k] = acc[k] / static_cast<float>(used);
+      }
+    }
+    std::vector<MarkerIndex> idx;
+    for (std::size_t k : members) {
+      idx.push_back(static_cast<MarkerIndex>(k));
+    }
+    if (m.add_cluster(idx.data(), ref.data(), idx.size()) != core::Status::kOk) {
+      cluster_of[seed] = -2;
+      continue;
+    }
+    for (std::size_t k : members) {
+      cluster_of[k] = static_cast<int>(m.clusters.size() - 1);
+    }
+  }
+
+  // Constraints: each marker's most stable pairs.
+  std::vector<std::uint8_t> chosen(n * n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::vector<std::pair<double, std::size_t>> c;
+    for (std::size_t j = 0; j < n; ++j) {
+      if (j != i && usable(i, j) && pair_std(i, j) <= o.constraint_std_max_mm) {
+        c.emplace_back(pair_std(i, j) / std::sqrt(pair_mean(i, j)), j);
+      }
+    }
+    std::sort(c.begin(), c.end());
+    for (std::size_t k = 0; k < c.size() && k < o.constraints_per_marker; ++k) {
+      const std::size_t j = c[k].second;
+      chosen[std::min(i, j) * n + std::max(i, j)] = 1;
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = i + 1; j < n; ++j) {
+      if (chosen[i * n + j] == 0) {
+        continue;
+      }
+      const float sd = std::max(stats[i * n + j].std_mm(), 0.05F);
+      if (m.add_constraint(static_cast<MarkerIndex>(i), static_cast<MarkerIndex>(j),
+                           stats[i * n + j].mean_mm(), sd) != core::Status::kOk) {
+        break;  // capacity: the most stable pairs of the first markers are kept
+      }
+    }
+  }
+  if (m.validate() != core::Status::kOk) {
+    throw Error("model: learned model is inconsistent (internal error)");
+  }
+  return m;
+}
+
+namespace {
+
+std::string fmt(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.4f", v);
+  return buf;
+}
+
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') {
+      out.push_back('\\');
+    }
+    out.push_back(c);
+  }
+  out.push_back('"');
+  return out;
+}
+
+}  // namespace
+
+std::string model_to_toml(const MarkerModel& m) {
+  std::ostringstream o;
+  o << "# gapless marker model (docs/MODEL_FORMAT.md). Units: mm. Editable by hand.\n";
+  o << "format = \"gapless-model\"\nversion = 1\n";
+  o << "# frame rate of the trial it was learned from (informative)\n";
+  o << "rate_hz = " << fmt(static_cast<double>(m.rate_hz)) << "\n";
+  o << "# measurement noise, 1 sigma per coordinate\n";
+  o << "noise_mm = " << fmt(static_cast<double>(m.noise_mm)) << "\n";
+  o << "# largest distance between two markers in the trial (ghost rule 'far from all')\n";
+  o << "extent_mm = " << fmt(static_cast<double>(m.extent_mm)) << "\n";
+  o << "markers = [";
+  for (std::size_t i = 0; i < m.marker_count; ++i) {
+    o << (i == 0 ? "" : ", ") << quoted(marker_name(m, i));
+  }
+  o << "]\n";
+  for (const auto& c : m.clusters) {
+    o << "\n[[cluster]]\n# members on one rigid segment; layout in the cluster frame (centroid "
+         "0)\n";
+    o << "members = [";
+    for (std::size_t k = 0; k < c.members.size(); ++k) {
+      o << (k == 0 ? "" : ", ") << quoted(marker_name(m, c.members[k]));
+    }
+    o << "]\nlayout_mm = [";
+    for (std::size_t k = 0; k < c.members.size(); ++k) {
+      const core::Vec3f& p = c.layout_mm[k];
+      o << (k == 0 ? "" : ", ") << "[" << fmt(static_cast<double>(p.x())) << ", "
+        << fmt(static_cast<double>(p.y())) << ", " << fmt(static_cast<double>(p.z())) << "]";
+    }
+    o << "]\n";
+  }
+  for (const auto& c : m.constraints) {
+    o << "\n[[constraint]]\na = " << quoted(marker_name(m, c.a))
+      << "\nb = " << quoted(marker_name(m, c.b))
+      << "\nmean_mm = " << fmt(static_cast<double>(c.mean_mm))
+      << "\nstd_mm = " << fmt(static_cast<double>(c.std_mm)) << "\n";
+  }
+  return o.str();
+}
+
+namespace {
+
+[[noreturn]] void fail(const std::string& name, const toml::node* n, const std::string& what) {
+  std::string where = name;
+  if (n != nullptr && n->source().begin.line > 0) {
+    where += ":" + std::to_string(n->source().begin.line);
+  }
+  throw Error(where + ": " + what);
+}
+
+double get_number(const std::string& name, const toml::node* n, const std::string& field) {
+  if (n == nullptr) {
+    fail(name, n, "missing field '" + field + "'");
+  }
+  if (auto v = n->value<double>()) {
+    return *v;
+  }
+  fail(name, n, "field '" + field + "' must be a number");
+}
+
+std::size_t marker_ref(const std::string& name, const MarkerModel& m, const toml::node* n,
+                       const std::string& field) {
+  if (n == nullptr || !n->is_string()) {
+    fail(name, n, "field '" + field + "' must be a marker name (string)");
+  }
+  const std::string s = *n->value<std::string>();
+  const int i = m.find(s.c_str());
+  if (i < 0) {
+    fail(name, n, "field '" + field + "': unknown marker '" + s + "'");
+  }
+  return static_cast<std::size_t>(i);
+}
+
+}  // namespace
+
+MarkerModel model_from_toml(const std::string& text, const std::string& name) {
+  toml::table t;
+  try {
+    t = toml::parse(text, name);
+  } catch (const toml::parse_error& e) {
+    throw Error(name + ":" + std::to_string(e.source().begin.line) + ": " +
+                std::string(e.description()));
+  }
+  MarkerModel m;
+  if (auto f = t["format"].value<std::string>(); !f || *f != "gapless-model") {
+    fail(name, t.get("format"), "field 'format' must be \"gapless-model\"");
+  }
+  if (auto v = t["version"].value<std::int64_t>(); !v || *v != 1) {
+    fail(name, t.get("version"), "field 'version' must be 1");
+  }
+  const toml::array* markers = t["markers"].as_array();
+  if (markers == nullptr || markers->empty()) {
+    fail(name, t.get("markers"), "field 'markers' must be a non-empty array of names");
+  }
+  for (const auto& e : *markers) {
+    if (!e.is_string()) {
+      fail(name, &e, "'markers' entries must be strings");
+    }
+    const std::string s = *e.value<std::string>();
+    if (s.size() > core::kMaxNameLength) {
+      fail(
+          name, &e,
+          "marker name '" + s + "' longer than " + std::to_string(core::kMaxNameLength) + " bytes");
+    }
+    if (m.find(s.c_str()) >= 0) {
+      fail(name, &e, "marker '" + s + "' listed twice");
+    }
+    if (m.add_marker(s.c_str()) != core::Status::kOk) {
+      fail(name, &e, "more than " + std::to_string(core::kMaxMarkers) + " markers");
+    }
+  }
+  m.noise_mm = static_cast<float>(get_number(name, t.get("noise_mm"), "noise_mm"));
+  if (!(m.noise_mm > 0.0F)) {
+    fail(name, t.get("noise_mm"), "noise_mm must be > 0");
+  }
+  if (t.get("rate_hz") != nullptr) {
+    m.rate_hz = static_cast<float>(get_number(name, t.get("rate_hz"), "rate_hz"));
+  }
+  if (t.get("extent_mm") != nullptr) {
+    m.extent_mm = static_cast<float>(get_number(name, t.get("extent_mm"), "extent_mm"));
+  }
+  if (const toml::array* cl = t["cluster"].as_array()) {
+    for (const auto& node : *cl) {
+      const toml::table* c = node.as_table();
+      if (c == nullptr) {
+        fail(name, &node, "[[cluster]] must be a table");
+      }
+      const toml::array* mem = (*c)["members"].as_array();
+      const toml::array* lay = (*c)["layout_mm"].as_array();
+      if (mem == nullptr || lay == nullptr || mem->size() != lay->size() || mem->size() < 3) {
+        fail(name, &node,
+             "[[cluster]] needs 'members' (>= 3 names) and 'layout_mm' (one [x,y,z] each)");
+      }
+      std::vector<MarkerIndex> idx;
+      std::vector<core::Vec3f> pos;
+      for (std::size_t k = 0; k < mem->size(); ++k) {
+        idx.push_back(static_cast<MarkerIndex>(marker_ref(name, m, mem->get(k), "members")));
+        const toml::array* p = lay->get(k)->as_array();
+        if (p == nullptr || p->size() != 3) {
+          fail(name, lay->get(k), "layout_mm entries must be [x, y, z]");
+        }
+        core::Vec3f v;
+        for (int d = 0; d < 3; ++d) {
+          v[d] = static_cast<float>(
+              get_number(name, p->get(static_cast<std::size_t>(d)), "layout_mm"));
+        }
+        pos.push_back(v);
+      }
+      const core::Status s = m.add_cluster(idx.data(), pos.data(), idx.size());
+      if (s != core::Status::kOk) {
+        fail(name, &node,
+             s == core::Status::kFull ? "too many clusters or members"
+                                      : "cluster members must be distinct and in no other cluster");
+      }
+    }
+  }
+  if (const toml::array* cs = t["constraint"].as_array()) {
+    for (const auto& node : *cs) {
+      const toml::table* c = node.as_table();
+      if (c == nullptr) {
+        fail(name, &node, "[[constraint]] must be a table");
+      }
+      const std::size_t a = marker_ref(name, m, c->get("a"), "a");
+      const std::size_t b = marker_ref(name, m, c->get("b"), "b");
+      const double mean = get_number(name, c->get("mean_mm"), "mean_mm");
+      const double sd = get_number(name, c->get("std_mm"), "std_mm");
+      const core::Status s =
+          m.add_constraint(static_cast<MarkerIndex>(a), static_cast<MarkerIndex>(b),
+                           static_cast<float>(mean), static_cast<float>(sd));
+      if (s != core::Status::kOk) {
+        fail(name, &node,
+             s == core::Status::kFull
+                 ? "more than " + std::to_string(core::engine::kMaxConstraints) + " constraints"
+                 : "constraint needs two different markers, mean_mm > 0, std_mm > 0");
+      }
+    }
+  }
+  if (m.validate() != core::Status::kOk) {
+    throw Error(name + ": model is inconsistent");
+  }
+  return m;
+}
+
+void write_model(const MarkerModel& m, const std::string& path) {
+  io::write_file_bytes(path, model_to_toml(m));
+}
+
+MarkerModel read_model(const std::string& path) {
+  return model_from_toml(io::read_file_bytes(path), path);
+}
+
+}  // namespace host_sim::engine
