@@ -134,11 +134,15 @@ class Consumer {
   void run() {
     core::PointFrame f;
     while (!stop_) {
+      bool any = false;
       while (source_.poll(f) == core::Status::kOk) {
         std::lock_guard<std::mutex> g(m_);
         got_.push_back(f);
+        any = true;
       }
-      std::this_thread::sleep_for(std::chrono::microseconds(500));
+      if (!any) {
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
     }
   }
   hal::FrameSource& source_;

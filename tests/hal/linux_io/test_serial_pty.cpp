@@ -185,7 +185,7 @@ TEST_CASE("serial: garbage, bad CRC and torn frames are counted; good frames sur
                                                   stream.begin() + static_cast<long>(off + n)));
       off += n;
       // Paced like a line (700 bytes take ~7.6 ms at 921600 baud) so the ring never overflows.
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
   });
   const auto got = rig.drain(good);
