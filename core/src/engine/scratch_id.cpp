@@ -84,6 +84,7 @@ ScratchResult ScratchIdentifier::identify(const Vec3f* anchor_mm, const std::uin
 
   // Breadth-first order from the anchors, then from the most connected unreached marker.
   std::array<std::uint8_t, kMaxMarkers> seen{};
+  fresh_.fill(0);
   order_size_ = 0;
   std::size_t head = 0;
   for (std::size_t m = 0; m < n; ++m) {
@@ -121,6 +122,7 @@ ScratchResult ScratchIdentifier::identify(const Vec3f* anchor_mm, const std::uin
       break;
     }
     seen[start] = 1;
+    fresh_[order_size_] = 1;
     order_[order_size_++] = static_cast<std::uint8_t>(start);
   }
 
@@ -129,7 +131,7 @@ ScratchResult ScratchIdentifier::identify(const Vec3f* anchor_mm, const std::uin
   work_ = 0;
   budget_ = budget;
   stop_ = false;
-  dfs(0, 0, 0.0F);
+  search();
   res.labeled = std::max(best_labeled_, 0);
   res.cost = best_cost_;
   res.work = work_;
@@ -168,6 +170,133 @@ bool ScratchIdentifier::rigid_ok(std::size_t marker, const Vec3f& pos) noexcept 
   const dsp::RigidFitResult fit =
       dsp::fit_rigid(cl.layout_mm.data(), obs.data(), cl.members.size(), mask);
   return fit.status != dsp::RigidFitStatus::kOk || fit.rms_residual_mm <= params_.rigid_tol_mm;
+}
+
+int ScratchIdentifier::best_candidate(std::size_t m, float* r2_out) noexcept {
+  int best = -1;
+  float best_r2 = 0.0F;
+  for (std::size_t p = 0; p < npts_; ++p) {
+    if (used_[p] != 0) {
+      continue;
+    }
+    float r2 = 0.0F;
+    bool ok = true;
+    bool any = false;
+    for (const Neighbor& nb : adj_[m]) {
+      if (!known(nb.other)) {
+        continue;
+      }
+      any = true;
+      ++work_;
+      const float d = (pts_[p] - pos_of(nb.other)).norm();
+      const float r = (d - nb.mean_mm) / nb.tol_mm;
+      if (r > 1.0F || r < -1.0F) {
+        ok = false;
+        break;
+      }
+      r2 += r * r;
+    }
+    if (!ok || !any || (best >= 0 && r2 >= best_r2)) {
+      continue;
+    }
+    if (!rigid_ok(m, pts_[p])) {
+      continue;
+    }
+    best = static_cast<int>(p);
+    best_r2 = r2;
+  }
+  *r2_out = best_r2;
+  return best;
+}
+
+void ScratchIdentifier::greedy(std::size_t d0, std::size_t d1, int* labeled, float* cost) noexcept {
+  for (std::size_t d = d0; d < d1; ++d) {
+    const std::size_t m = order_[d];
+    float r2 = 0.0F;
+    const int p = best_candidate(m, &r2);
+    if (p >= 0) {
+      cur_[m] = static_cast<std::int16_t>(p);
+      used_[static_cast<std::size_t>(p)] = 1;
+      ++*labeled;
+      *cost += r2;
+    }
+  }
+}
+
+void ScratchIdentifier::undo(std::size_t d0, std::size_t d1) noexcept {
+  for (std::size_t d = d0; d < d1; ++d) {
+    const std::size_t m = order_[d];
+    if (cur_[m] >= 0) {
+      used_[static_cast<std::size_t>(cur_[m])] = 0;
+      cur_[m] = -1;
+    }
+  }
+}
+
+// Component by component (breadth-first order): a component anchored to known markers is
+// labeled greedily (best consistent candidate per marker); a fresh component tries every free
+// point for its first marker and keeps the start whose greedy labeling is the largest (then
+// cheapest). Cost per fresh component: points x markers x neighbours distance checks.
+void ScratchIdentifier::search() noexcept {
+  int total = 0;
+  float total_cost = 0.0F;
+  std::size_t d = 0;
+  while (d < order_size_) {
+    std::size_t e = d + 1;
+    while (e < order_size_ && fresh_[e] == 0) {
+      ++e;
+    }
+    if (fresh_[d] == 0 || !allow_fresh_) {
+      greedy(d, e, &total, &total_cost);
+      d = e;
+      continue;
+    }
+    const std::size_t m0 = order_[d];
+    int best_l = 0;
+    float best_c = 0.0F;
+    int best_p = -1;
+    for (std::size_t p = 0; p < npts_ && work_ < budget_; ++p) {
+      if (used_[p] != 0) {
+        continue;
+      }
+      ++work_;
+      if (!rigid_ok(m0, pts_[p])) {
+        continue;
+      }
+      cur_[m0] = static_cast<std::int16_t>(p);
+      used_[p] = 1;
+      int l = 1;
+      float c = 0.0F;
+      greedy(d + 1, e, &l, &c);
+      if (l > best_l || (l == best_l && c < best_c)) {
+        best_l = l;
+        best_c = c;
+        best_p = static_cast<int>(p);
+        for (std::size_t k = d; k < e; ++k) {
+          best_[order_[k]] = cur_[order_[k]];
+        }
+      }
+      undo(d + 1, e);
+      used_[p] = 0;
+      cur_[m0] = -1;
+    }
+    if (best_p >= 0 && best_l >= 3) {
+      for (std::size_t k = d; k < e; ++k) {
+        cur_[order_[k]] = best_[order_[k]];
+        if (cur_[order_[k]] >= 0) {
+          used_[static_cast<std::size_t>(cur_[order_[k]])] = 1;
+        }
+      }
+      total += best_l;
+      total_cost += best_c;
+    }
+    d = e;
+  }
+  best_labeled_ = total;
+  best_cost_ = total_cost;
+  for (std::size_t k = 0; k < order_size_; ++k) {
+    best_[order_[k]] = cur_[order_[k]];
+  }
 }
 
 void ScratchIdentifier::dfs(std::size_t depth, int labeled, float cost) noexcept {

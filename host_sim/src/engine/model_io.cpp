@@ -143,8 +143,8 @@ MarkerModel learn_model(const Recording& r, const LearnOptions& o) {
     std::size_t seed = n;
     std::size_t best_deg = 1;
     for (std::size_t i = 0; i < n; ++i) {
-      if (cluster_of[i] >= 0) {
-        continue;
+      if (cluster_of[i] != -1) {
+        continue;  // clustered, or tried as a seed already
       }
       std::size_t deg = 0;
       for (std::size_t j = 0; j < n; ++j) {
@@ -186,6 +186,7 @@ MarkerModel learn_model(const Recording& r, const LearnOptions& o) {
       cluster_of[seed] = -2;  // no cluster around it; do not seed from it again
       continue;
     }
+    cluster_of[seed] = -2;  // whatever happens below, never seed from it again
     // Layout: Procrustes mean over frames where the whole cluster is visible.
     std::vector<std::size_t> frames;
     for (std::size_t f = f0; f < f1; ++f) {

@@ -106,7 +106,7 @@ struct EngineConfig {
   /// A point farther than this from every measured marker is a ghost (0 = from the model).
   float far_ghost_mm = 0.0F;
   /// Work budget of one identification search (distance checks).
-  std::uint32_t scratch_budget = 200000;
+  std::uint32_t scratch_budget = 1000000;
   /// Health: degraded when at least this share of markers is filled or missing.
   float degraded_share = 0.25F;
 };

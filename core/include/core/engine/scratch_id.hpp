@@ -1,13 +1,15 @@
 // ScratchIdentifier: labels anonymous points with model markers from the model's distance
 // structure alone (pairwise constraints; rigid clusters of >= 4 known members must also fit
 // their reference layout with a proper rotation, which rejects mirror-image labelings).
-// Depth-first search over the markers in breadth-first order of the constraint graph (each
-// marker after one of its neighbours), candidates ordered by residual, at most kMaxBranch per
-// marker, branch and bound on (labeled count, sum of squared normalised residuals), stopped by a
-// work budget. With anchors (markers already known this frame) it labels candidate points
-// against them; without, it starts from nothing (start-up, total loss).
-// Callers: core::engine::Engine; tests. Cost: bounded by `budget` distance checks (+ one 3x3 SVD
-// per rigid check); no heap, no exceptions, recursion depth <= kMaxMarkers. Units: mm.
+// Markers in breadth-first order of the constraint graph (each after one of its neighbours);
+// each constraint component is labeled greedily (best consistent candidate per marker), a
+// component without known markers tries every free point for its first marker and keeps the
+// largest (then cheapest) labeling; stopped by a work budget. (A depth-first branch-and-bound
+// variant, dfs(), is kept for small problems but not used: it spent the budget in the first
+// start's subtree on real data.) With anchors (markers already known this frame) it labels
+// candidate points against them; without, it starts from nothing (start-up, total loss). Callers:
+// core::engine::Engine; tests. Cost: bounded by `budget` distance checks (+ one 3x3 SVD per rigid
+// check); no heap, no exceptions, recursion depth <= kMaxMarkers. Units: mm.
 #pragma once
 
 #include <array>
@@ -56,6 +58,10 @@ class ScratchIdentifier {
     float tol_mm = 0.0F;
   };
   void dfs(std::size_t depth, int labeled, float cost) noexcept;
+  void search() noexcept;
+  void greedy(std::size_t d0, std::size_t d1, int* labeled, float* cost) noexcept;
+  void undo(std::size_t d0, std::size_t d1) noexcept;
+  int best_candidate(std::size_t m, float* r2) noexcept;
   bool rigid_ok(std::size_t marker, const Vec3f& pos) noexcept;
   [[nodiscard]] bool known(std::size_t m) const noexcept {
     return anchored_[m] != 0 || cur_[m] >= 0;
@@ -72,6 +78,7 @@ class ScratchIdentifier {
 
   // Search state.
   std::array<std::uint8_t, kMaxMarkers> order_{};
+  std::array<std::uint8_t, kMaxMarkers> fresh_{};
   std::size_t order_size_ = 0;
   std::array<std::uint8_t, kMaxMarkers> anchored_{};
   std::array<Vec3f, kMaxMarkers> anchor_{};

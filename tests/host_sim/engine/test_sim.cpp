@@ -1,0 +1,131 @@
+// Host side of the engine: model learning on the synthetic arm, the model TOML round trip and
+// its error messages, fault profiles, and a whole `gapless sim` run on the synthetic arm with
+// the default faults (thresholds are what the engine measurably reaches there).
+#include <catch2/catch.hpp>
+#include <string>
+
+#include "host_sim/engine/model_io.hpp"
+#include "host_sim/engine/sim.hpp"
+#include "host_sim/error.hpp"
+#include "host_sim/synthetic_arm.hpp"
+
+using namespace host_sim;
+
+namespace {
+
+Recording arm(double seconds) {
+  SyntheticArmOptions o;
+  o.seconds = seconds;
+  o.seed = 1;
+  return make_synthetic_arm(o);
+}
+
+Recording tail(const Recording& r, std::size_t from) {
+  Recording s = r;
+  s.resize(r.frame_count() - from, r.marker_count());
+  s.names = r.names;
+  for (std::size_t f = from; f < r.frame_count(); ++f) {
+    for (std::size_t m = 0; m < r.marker_count(); ++m) {
+      s.set(f - from, m, r.pos(f, m), r.state(f, m));
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("model learning finds the arm's rigid wrist cluster and the study's distances",
+          "[host][model]") {
+  const Recording r = arm(3.0);
+  const core::engine::MarkerModel m = engine::learn_model(r);
+  REQUIRE(m.marker_count == 6);
+  CHECK(m.noise_mm == Approx(0.5F).margin(0.15F));
+  // E, IW, TW, OW sit on the rigid forearm.
+  REQUIRE(m.clusters.size() == 1);
+  CHECK(m.clusters[0].members.size() == 4);
+  CHECK(m.cluster_of(static_cast<std::size_t>(m.find("S"))) == -1);
+  CHECK(m.cluster_of(static_cast<std::size_t>(m.find("TW"))) == 0);
+  bool found = false;
+  for (const auto& c : m.constraints) {
+    const std::string a = engine::marker_name(m, c.a);
+    const std::string b = engine::marker_name(m, c.b);
+    if ((a == "IW" && b == "TW") || (a == "TW" && b == "IW")) {
+      found = true;
+      CHECK(c.mean_mm == Approx(58.3F).margin(2.5F));  // study: 5.83 cm
+      CHECK(c.std_mm < 2.0F);
+    }
+  }
+  CHECK(found);
+}
+
+TEST_CASE("model TOML round trip and errors", "[host][model]") {
+  const core::engine::MarkerModel m = engine::learn_model(arm(2.0));
+  const std::string text = engine::model_to_toml(m);
+  const core::engine::MarkerModel back = engine::model_from_toml(text, "mem.toml");
+  CHECK(back.marker_count == m.marker_count);
+  CHECK(back.clusters.size() == m.clusters.size());
+  CHECK(back.constraints.size() == m.constraints.size());
+  CHECK(back.noise_mm == Approx(m.noise_mm).margin(1e-3));
+  CHECK(back.clusters[0].layout_mm[1].isApprox(m.clusters[0].layout_mm[1], 1e-3F));
+  CHECK(engine::model_to_toml(back) == text);
+  const std::string bad_marker =
+      "format = \"gapless-model\"\nversion = 1\nnoise_mm = 1.0\nmarkers = [\"A\", \"B\"]\n"
+      "[[constraint]]\na = \"A\"\nb = \"Q\"\nmean_mm = 10.0\nstd_mm = 1.0\n";
+  try {
+    (void)engine::model_from_toml(bad_marker, "bad.toml");
+    FAIL("no error");
+  } catch (const Error& e) {
+    CHECK(std::string(e.what()).find("bad.toml:") == 0);
+    CHECK(std::string(e.what()).find("unknown marker 'Q'") != std::string::npos);
+  }
+  CHECK_THROWS_AS(engine::model_from_toml("format = \"x\"\n", "x.toml"), Error);
+  CHECK_THROWS_AS(engine::model_from_toml("not toml [[[", "y.toml"), Error);
+}
+
+TEST_CASE("fault profiles: defaults, overrides, unknown keys", "[host][sim]") {
+  const engine::FaultProfile d{};
+  const engine::FaultProfile p =
+      engine::fault_profile_from_toml(engine::fault_profile_to_toml(d), "d.toml");
+  CHECK(p.gap_max_frames == d.gap_max_frames);
+  CHECK(p.ghost_rate_per_s == Approx(d.ghost_rate_per_s));
+  const engine::FaultProfile q = engine::fault_profile_from_toml("gap_max_frames = 20\n", "q.toml");
+  CHECK(q.gap_max_frames == 20);
+  CHECK(q.gap_min_frames == d.gap_min_frames);
+  CHECK_THROWS_AS(engine::fault_profile_from_toml("gap_maxx = 3\n", "u.toml"), Error);
+  CHECK_THROWS_AS(engine::fault_profile_from_toml("swap_probability = 2.0\n", "r.toml"), Error);
+}
+
+TEST_CASE("sim on the synthetic arm with the default faults", "[host][sim]") {
+  const Recording all = arm(13.0);
+  engine::LearnOptions lo;
+  lo.last_frame = 600;
+  const core::engine::MarkerModel model = engine::learn_model(all, lo);
+  const Recording truth = tail(all, 600);
+  const std::vector<int> idx = engine::match_columns(truth, model);
+  const engine::SimInput in = engine::inject_faults(truth, idx, engine::FaultProfile{}, 1);
+  CHECK(in.ghost_points > 100);
+  CHECK(in.occlusions > 5);
+  engine::SimOptions opt;
+  opt.engine.rate_hz = 200.0F;
+  opt.lag_frames = 20;
+  const engine::SimResult r = engine::run_sim(truth, idx, model, in, opt);
+  INFO(engine::summary_table(r));
+  CHECK(r.accuracy >= 0.999);
+  CHECK(r.ghost_leakage < 0.005);
+  CHECK(r.long_swaps == 0);
+  CHECK(r.first_correct_ms == 0.0);
+  for (const engine::Bucket& b : r.buckets) {
+    if (b.lo_ms >= 100.0 && b.hi_ms <= 1000.0 && b.n >= 50) {
+      CHECK(b.base_rmse_mm >= 3.0 * b.rmse_mm);  // >= 3x better than average velocity n=12
+    }
+    // Target 5 mm up to 1 s: met up to 0.5 s; 0.5-1 s measured 5.47 mm (regression guard 6).
+    if (b.n_cluster >= 50 && b.hi_ms <= 500.0) {
+      CHECK(b.cluster_rmse_mm < 5.0);
+    }
+    if (b.n_cluster >= 50 && b.lo_ms >= 500.0 && b.hi_ms <= 1000.0) {
+      CHECK(b.cluster_rmse_mm < 6.0);
+    }
+  }
+  CHECK_FALSE(engine::summary_table(r).empty());
+  CHECK(engine::result_json(r).find("\"accuracy\"") != std::string::npos);
+}
