@@ -868,6 +868,24 @@ Recording Reader::read() {
       }
     }
   }
+  // Some writers (OptiTrack Motive exports, Kinetics Toolkit) store residual 0 for every point.
+  // Read literally that would make a whole capture "filled"; a file with not one measured sample
+  // carries no residual information at all, so its points are taken as measured.
+  bool any_measured = false;
+  bool any_filled = false;
+  for (const SampleState s : rec_.states) {
+    any_measured = any_measured || s == SampleState::kMeasured;
+    any_filled = any_filled || s == SampleState::kFilled;
+  }
+  if (any_filled && !any_measured) {
+    for (std::size_t i = 0; i < rec_.states.size(); ++i) {
+      if (rec_.states[i] == SampleState::kFilled) {
+        rec_.states[i] = SampleState::kMeasured;
+        rec_.residual_mm[i] = -1.0F;
+      }
+    }
+    warn("every point has residual 0 (the writer stored no residuals): read as measured");
+  }
   return std::move(rec_);
 }
 

@@ -250,7 +250,7 @@ Layout layout(const Recording& r) {
   pb.int16_pair(3, "ACTUAL_END_FIELD", last);
   pb.group(4, "MANUFACTURER", "who wrote the file");
   pb.text(4, "COMPANY", {"gapless"}, false);
-  pb.text(4, "SOFTWARE", {"gapless host_sim"}, false);
+  pb.text(4, "SOFTWARE", {"host tool 0.1.0"}, false);
   std::vector<std::uint8_t> records = pb.finish();
 
   const std::size_t param_bytes = 4 + records.size();
