@@ -36,8 +36,10 @@ set(GAPLESS_TEST_ENV
 #   REAL_DATA: needs ../shared/data (or GAPLESS_DATA); skipped with a message when absent,
 #              a failure when GAPLESS_REQUIRE_DATA=1 (CI).
 #   ALLOC:     links the allocation-counting harness.
+#   NO_EMULATOR "why": built for every target, but under a cross build's emulator (qemu-user) the
+#              test is reported as skipped with that reason instead of run.
 function(gapless_add_test name)
-  cmake_parse_arguments(T "REAL_DATA;ALLOC" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "REAL_DATA;ALLOC" "TIMEOUT;NO_EMULATOR" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} Catch2::Catch2 gapless_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
@@ -48,6 +50,11 @@ function(gapless_add_test name)
   endif()
   if(T_ALLOC)
     target_link_libraries(${name} PRIVATE alloc_counter)
+  endif()
+  if(T_NO_EMULATOR AND CMAKE_CROSSCOMPILING_EMULATOR)
+    add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -E echo "SKIPPED under ${CMAKE_CROSSCOMPILING_EMULATOR}: ${T_NO_EMULATOR}")
+    set_tests_properties(${name} PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED under")
+    return()
   endif()
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${GAPLESS_TEST_ENV}")
