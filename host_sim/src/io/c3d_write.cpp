@@ -244,7 +244,9 @@ Layout layout(const Recording& r) {
   }
   pb.group(2, "ANALOG", "analog data");
   pb.int16(2, "USED", 0, "no analog channels");
-  pb.real(2, "RATE", rate_f);
+  // No analog channels: RATE 0 keeps ANALOG:RATE / POINT:RATE equal to the header's analog
+  // samples per frame (0), which strict readers (py-c3d) check.
+  pb.real(2, "RATE", 0.0F);
   pb.group(3, "TRIAL", "trial frame range");
   pb.int16_pair(3, "ACTUAL_START_FIELD", first);
   pb.int16_pair(3, "ACTUAL_END_FIELD", last);
