@@ -1,4 +1,5 @@
 // host_sim::post and the `gapless filter` / `gapless fill` commands on real recordings.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdlib>
@@ -8,6 +9,7 @@
 #include "host_sim/io/recording_io.hpp"
 #include "host_sim/post/fill.hpp"
 #include "host_sim/post/filter.hpp"
+#include "run_cli.hpp"
 
 using host_sim::Recording;
 using host_sim::SampleState;
@@ -112,4 +114,35 @@ TEST_CASE("gapless filter and gapless fill commands", "[post][real][cli]") {
   CHECK(std::system(cmd.c_str()) != 0);
   cmd = std::string(bin) + " fill " + filled + " -o x.trc --method cubic 2>/dev/null";
   CHECK(std::system(cmd.c_str()) != 0);
+}
+
+TEST_CASE("gapless filter --kalman smooths per visible segment and keeps every gap",
+          "[post][real][cli]") {
+  const std::string in = test_support::data_path(kGappy);
+  const std::string out = "test_dsp_post_real_kalman.c3d";
+  const auto r = test_support::run_gapless("filter " + test_support::shell_quote(in) + " -o " +
+                                           out + " --kalman 3");
+  INFO(r.out);
+  REQUIRE(r.code == 0);
+  const Recording a = host_sim::io::read_recording(in);
+  const Recording b = host_sim::io::read_recording(out);
+  REQUIRE(b.frame_count() == a.frame_count());
+  REQUIRE(b.marker_count() == a.marker_count());
+  double max_change_mm = 0.0;
+  std::size_t changed = 0;
+  for (std::size_t f = 0; f < a.frame_count(); ++f) {
+    for (std::size_t m = 0; m < a.marker_count(); ++m) {
+      REQUIRE(a.has(f, m) == b.has(f, m));  // never across a gap, never into one
+      if (a.has(f, m)) {
+        const double d = (a.pos(f, m) - b.pos(f, m)).norm();
+        max_change_mm = std::max(max_change_mm, d);
+        changed += d > 1e-4 ? 1U : 0U;
+      }
+    }
+  }
+  CHECK(changed > 0);           // it did smooth
+  CHECK(max_change_mm < 25.0);  // and stayed near the data
+  CHECK(
+      test_support::run_gapless("filter " + test_support::shell_quote(in) + " -o x.c3d --kalman 5")
+          .code != 0);
 }
