@@ -664,7 +664,8 @@ void Engine::handle_leftovers() noexcept {
       float nearest = 1.0e30F;
       for (std::size_t m = 0; m < n; ++m) {
         if (tracks_[m].point >= 0) {
-          nearest = std::min(nearest, (pts_[tracks_[m].point] - pts_[p]).norm());
+          nearest = std::min(nearest,
+                             (pts_[static_cast<std::size_t>(tracks_[m].point)] - pts_[p]).norm());
         }
       }
       if (nearest > far_ghost_mm_) {
