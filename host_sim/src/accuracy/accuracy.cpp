@@ -524,7 +524,7 @@ void run_gap_study(const std::vector<std::string>& paths, const Options& opt, st
   write_table(out, "All markers, all recordings", all, rows, opt.gaps);
   write_table(out,
               "Markers with a rigid cluster (3 most stable neighbours: distance std < " +
-                  fmt(opt.rigid_std_mm, 1) + " mm)",
+                  fmt(static_cast<double>(opt.rigid_std_mm), 1) + " mm)",
               cluster, rows, opt.gaps);
   write_table(out, "Markers without a rigid cluster", no_cluster, rows, opt.gaps);
   write_table(out, "Fast markers (top third by RMS speed in their recording; mostly distal)", fast,

@@ -47,7 +47,7 @@ double estimate_noise_mm(const Recording& r, const std::vector<std::size_t>& col
     return 1.0;
   }
   std::nth_element(e.begin(), e.begin() + static_cast<std::ptrdiff_t>(e.size() / 2), e.end());
-  const double med = e[e.size() / 2];
+  const double med = static_cast<double>(e[e.size() / 2]);
   return std::clamp(med / 0.6745 / std::sqrt(1.5), 0.1, 5.0);
 }
 
