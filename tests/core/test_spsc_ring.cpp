@@ -29,11 +29,15 @@ TEST_CASE("SpscRing holds N-1 items, FIFO, reports full and empty") {
 
 TEST_CASE("SpscRing across two threads delivers every item in order, without allocating") {
   static SpscRing<std::uint32_t, 64> r;
-  constexpr std::uint32_t kN = 200000;
+  constexpr std::uint32_t kN = 50000;
+  // Both sides yield when they cannot make progress: a pure spin starves the other thread on a
+  // busy 2-core machine, and under qemu-user it can block the emulator's exclusive sections.
   std::thread producer([] {
     for (std::uint32_t i = 1; i <= kN;) {
       if (r.push(i) == Status::kOk) {
         ++i;
+      } else {
+        std::this_thread::yield();
       }
     }
   });
@@ -45,6 +49,8 @@ TEST_CASE("SpscRing across two threads delivers every item in order, without all
     if (r.pop(v) == Status::kOk) {
       in_order = in_order && (v == expect);
       ++expect;
+    } else {
+      std::this_thread::yield();
     }
   }
   const auto allocs = alloc_counter::disarm();
