@@ -8,8 +8,11 @@ set(CMAKE_C_COMPILER aarch64-linux-gnu-gcc)
 set(CMAKE_CXX_COMPILER aarch64-linux-gnu-g++)
 
 # armv8-a + CRC is what both the A72 and the A76 execute; tune for the A72 (the slower Pi 4).
-set(CMAKE_CXX_FLAGS_INIT "-march=armv8-a+crc -mtune=cortex-a72")
-set(CMAKE_C_FLAGS_INIT "-march=armv8-a+crc -mtune=cortex-a72")
+# -ffp-contract=off: GCC fuses a*b+c into FMA on aarch64 (x86-64 has no FMA at the baseline), so
+# the box and the host simulator would round differently and threshold decisions (clusters,
+# gates) could differ. The simulator must predict what the box does, so no contraction.
+set(CMAKE_CXX_FLAGS_INIT "-march=armv8-a+crc -mtune=cortex-a72 -ffp-contract=off")
+set(CMAKE_C_FLAGS_INIT "-march=armv8-a+crc -mtune=cortex-a72 -ffp-contract=off")
 
 set(CMAKE_FIND_ROOT_PATH /usr/aarch64-linux-gnu)
 set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
