@@ -11,6 +11,9 @@ add_library(test_data_main OBJECT support/data_main.cpp support/data_dir.cpp sup
 target_include_directories(test_data_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(test_data_main PUBLIC Catch2::Catch2 PRIVATE gapless_warnings)
 target_compile_definitions(test_data_main PRIVATE GAPLESS_DATA_DIR="${GAPLESS_DATA_DIR}")
+# GCC 12 reports a false -Wmaybe-uninitialized inside Catch2's runner (std::function in <regex>)
+# when built with sanitizers at -O1; the runner is third-party code compiled in this one file.
+set_source_files_properties(support/data_main.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 
 # Allocation-counting harness: replaces operator new/delete and wraps malloc/calloc/realloc.
 add_library(alloc_counter OBJECT support/alloc_counter.cpp)
