@@ -1,0 +1,123 @@
+// bench_engine: cost of core::engine::Engine::step per frame, for 8/32/64/128 markers with
+// 0/16/64 ghost points per frame (typical scene), the same without source ids, and two
+// adversarial cases (every point inside one gate; see scenes.hpp). Each benchmark configures a
+// fresh engine, steps kWarmupFrames frames untimed, then times every step on its own
+// (steady_clock around step() only; building the frame is not timed) and reports per step:
+// mean_us, p50_us, p99_us, max_us (counters), the mean input points per frame (points), the
+// share of output samples that are measured (measured_share: the engine did follow the scene)
+// and identification-from-scratch runs per frame (scratch_share). The benchmark's own
+// time column is the mean (manual time). Frames continue the scene's motion, never repeat.
+// Not a test: nothing is asserted. Results: docs/ENGINE_COST.md (scripts/measure-engine-cost).
+// Usage: bench_engine [google benchmark flags]; GAPLESS_BENCH_FRAMES=N overrides the timed frames
+// of the typical cases (default 10000; adversarial cases use a fifth of it).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/engine/engine.hpp"
+#include "scenes.hpp"
+
+namespace {
+
+using bench_engine::Case;
+
+std::size_t timed_frames(const Case& c) {
+  std::size_t n = 10000;
+  if (const char* env = std::getenv("GAPLESS_BENCH_FRAMES")) {
+    n = static_cast<std::size_t>(std::max(100L, std::strtol(env, nullptr, 10)));
+  }
+  return c.kind == "packed" || c.kind == "mismatch" ? std::max<std::size_t>(100, n / 5) : n;
+}
+
+void run_case(benchmark::State& state, const Case& c) {
+  const host_sim::SyntheticScene scene(bench_engine::input_options(c));
+  auto engine = std::make_unique<core::engine::Engine>();
+  if (engine->configure(bench_engine::model_for(c), core::engine::EngineConfig{}) !=
+      core::Status::kOk) {
+    state.SkipWithError("engine configure failed");
+    return;
+  }
+  auto in = std::make_unique<core::PointFrame>();
+  auto out = std::make_unique<core::MarkerFrame>();
+  std::uint64_t f = 0;
+  for (; f < bench_engine::kWarmupFrames; ++f) {
+    scene.frame(f, *in);
+    engine->step(*in, *out);
+  }
+  const std::uint64_t scratch_before = engine->scratch_runs();
+  std::vector<double> times_us;
+  times_us.reserve(static_cast<std::size_t>(state.max_iterations));
+  double points = 0.0;
+  double measured = 0.0;
+  for (auto _ : state) {
+    scene.frame(f++, *in);
+    points += static_cast<double>(in->points.size());
+    const auto t0 = std::chrono::steady_clock::now();
+    engine->step(*in, *out);
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(out->markers.size());
+    benchmark::ClobberMemory();
+    const double s = std::chrono::duration<double>(t1 - t0).count();
+    state.SetIterationTime(s);
+    times_us.push_back(s * 1e6);
+    for (const core::MarkerSample& m : out->markers) {
+      measured += m.state == core::MarkerState::kMeasured ? 1.0 : 0.0;
+    }
+  }
+  if (times_us.empty()) {
+    return;
+  }
+  const auto n = static_cast<double>(times_us.size());
+  double sum = 0.0;
+  for (double t : times_us) {
+    sum += t;
+  }
+  std::sort(times_us.begin(), times_us.end());
+  const auto at = [&](double q) {
+    const auto i = static_cast<std::size_t>(q * (n - 1.0) + 0.5);
+    return times_us[std::min(i, times_us.size() - 1)];
+  };
+  state.counters["mean_us"] = sum / n;
+  state.counters["p50_us"] = at(0.50);
+  state.counters["p99_us"] = at(0.99);
+  state.counters["max_us"] = times_us.back();
+  state.counters["points"] = points / n;
+  state.counters["measured_share"] = measured / (n * static_cast<double>(c.markers));
+  state.counters["scratch_share"] =
+      static_cast<double>(engine->scratch_runs() - scratch_before) / n;
+}
+
+void register_case(const Case& c) {
+  const std::string name = "engine_step/" + c.kind + "/" + std::to_string(c.markers) + "m/" +
+                           std::to_string(c.ghosts) + "g";
+  benchmark::RegisterBenchmark(name.c_str(), [c](benchmark::State& s) { run_case(s, c); })
+      ->Iterations(static_cast<benchmark::IterationCount>(timed_frames(c)))
+      ->UseManualTime()
+      ->Unit(benchmark::kMicrosecond);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  for (std::size_t m : {8U, 32U, 64U, 128U}) {
+    for (std::size_t g : {0U, 16U, 64U}) {
+      register_case({"typical", m, g});
+    }
+  }
+  register_case({"anonymous", 64, 16});
+  register_case({"packed", 64, 16});
+  register_case({"packed", 128, 64});
+  register_case({"mismatch", 64, 16});
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) {
+    return 1;
+  }
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
