@@ -44,6 +44,9 @@ constexpr int kMaxAdvance = 50;       // frames bridged after dropped input fram
 constexpr int kLongGapReset = 20;     // the Kalman filter restarts after a longer gap
 constexpr float kInnovAlpha = 0.05F;  // EWMA weight of the innovation mean square
 constexpr std::size_t kMaxSwapChecks = 8;
+// A candidate identified by the distance structure must also lie within this many gates of
+// the hidden marker's prediction.
+constexpr float kCandidatePredGates = 2.0F;
 
 int popcount(std::uint32_t v) noexcept {
   int n = 0;
@@ -62,7 +65,8 @@ Status Engine::configure(const MarkerModel& model, const EngineConfig& config) n
       config.blend_frames > dsp::kMaxBlendFrames || config.avg_velocity_n < 1 ||
       config.avg_velocity_n >= dsp::kMaxPredictorHistory || !(config.gate_min_mm > 0.0F) ||
       config.gate_max_mm < config.gate_min_mm || config.confirm_frames < 1 ||
-      config.candidate_max_age < config.confirm_frames || !(config.gate_sigma > 0.0F)) {
+      config.candidate_max_age < config.confirm_frames || !(config.gate_sigma > 0.0F) ||
+      !(config.max_speed_mm_per_s > 0.0F)) {
     return Status::kInvalidArgument;
   }
   model_ = model;
@@ -80,6 +84,7 @@ Status Engine::configure(const MarkerModel& model, const EngineConfig& config) n
       return Status::kInvalidArgument;
     }
   }
+  sid_reach_mm_ = config.max_speed_mm_per_s / config.rate_hz + config.gate_min_mm;
   max_predict_frames_ = config.max_predict_frames > 0
                             ? config.max_predict_frames
                             : static_cast<int>(std::lround(2.0F * config.rate_hz));
@@ -159,6 +164,7 @@ void Engine::reset() noexcept {
     t.snap_mask = 0;
     t.innov_ms_mm2 = 0.0F;
     t.since_acquired = 0;
+    t.run = 0;
   }
   for (Candidate& c : cands_) {
     c.alive = false;
@@ -273,6 +279,12 @@ void Engine::time_update(int advance) noexcept {
     const float noise = model_.noise_mm;
     const float sigma = std::sqrt(noise * noise + t.own_err_mm * t.own_err_mm);
     t.gate_mm = std::clamp(config_.gate_sigma * sigma, config_.gate_min_mm, config_.gate_max_mm);
+    if (t.run < 3 && t.since_meas == advance) {
+      // Velocity not known yet: the marker may have moved as far as the fastest motion allows.
+      const float reach =
+          config_.max_speed_mm_per_s * static_cast<float>(advance) / config_.rate_hz;
+      t.gate_mm = std::max(t.gate_mm, std::min(reach, 2.0F * config_.gate_max_mm));
+    }
   }
 }
 
@@ -456,9 +468,12 @@ void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_p
       const auto p = static_cast<std::size_t>(free_cols_[c]);
       const float d = (pts_[p] - t.pred_mm).norm();
       float cost = kNoEdge;
-      if (d < g) {
-        cost = (d / g) * (d / g);
-        if (sids_[p] != 0 && sids_[p] == t.source_id) {
+      // A point that keeps the marker's source id may lie outside the gate (a sudden
+      // acceleration the prediction missed) as long as the motion is physically possible.
+      const bool same_id = sids_[p] != 0 && sids_[p] == t.source_id;
+      if (d < g || (same_id && d < sid_reach_mm_ * static_cast<float>(t.since_meas))) {
+        cost = std::min((d / g) * (d / g), 0.99F);
+        if (same_id) {
           cost -= config_.source_id_bonus;
         }
         const std::size_t a = find(r);
@@ -778,10 +793,17 @@ void Engine::identify_candidates() noexcept {
       (void)scratch_.identify(anchor.data(), anchored.data(), cpos.data(), nc, false,
                               config_.scratch_budget, pom.data());
       for (std::size_t m = 0; m < n; ++m) {
-        if (pom[m] >= 0) {
-          taken[static_cast<std::size_t>(pom[m])] = 1;
-          take(m, static_cast<std::size_t>(pom[m]));
+        if (pom[m] < 0) {
+          continue;
         }
+        const Track& t = tracks_[m];
+        const Vec3f& cp = cpos[static_cast<std::size_t>(pom[m])];
+        if (t.src != PredictionSource::kNone &&
+            (cp - t.pred_mm).norm() > kCandidatePredGates * t.gate_mm) {
+          continue;  // fits the distances but not where the marker can be: a ghost near a mate
+        }
+        taken[static_cast<std::size_t>(pom[m])] = 1;
+        take(m, static_cast<std::size_t>(pom[m]));
       }
     }
   }
@@ -963,6 +985,7 @@ void Engine::update_tracks() noexcept {
       t.last_meas_mm = z;
       t.since_meas = 0;
       t.since_acquired = (fresh || t.gap_before > 0) ? 0 : t.since_acquired + 1;
+      t.run = (fresh || t.gap_before > 0) ? 1 : t.run + 1;
       const int c = cluster_of_[m];
       if (c >= 0) {
         const Cluster& cl = model_.clusters[static_cast<std::size_t>(c)];

@@ -7,6 +7,19 @@
 
 namespace core::engine {
 
+namespace {
+
+int popcount64(std::uint64_t v) noexcept {
+  int n = 0;
+  while (v != 0U) {
+    v &= v - 1U;
+    ++n;
+  }
+  return n;
+}
+
+}  // namespace
+
 Status ScratchIdentifier::configure(const MarkerModel* model,
                                     const ScratchParams& params) noexcept {
   if (model == nullptr || model->validate() != Status::kOk) {
@@ -17,7 +30,7 @@ Status ScratchIdentifier::configure(const MarkerModel* model,
   for (auto& a : adj_) {
     a.clear();
   }
-  // Keep each marker's tightest constraints (smallest std first).
+  // Keep each marker's tightest constraints.
   for (std::size_t m = 0; m < model->marker_count; ++m) {
     FixedVector<Neighbor, kMaxNeighbors>& list = adj_[m];
     for (const DistanceConstraint& c : model->constraints) {
@@ -45,12 +58,26 @@ Status ScratchIdentifier::configure(const MarkerModel* model,
       }
     }
   }
+  // Both ends must see a constraint, or forward checking would narrow one way only.
+  for (std::size_t m = 0; m < model->marker_count; ++m) {
+    for (std::size_t k = 0; k < adj_[m].size();) {
+      const Neighbor& nb = adj_[m][k];
+      bool back = false;
+      for (const Neighbor& o : adj_[nb.other]) {
+        back = back || o.other == m;
+      }
+      if (back) {
+        ++k;
+        continue;
+      }
+      adj_[m][k] = adj_[m][adj_[m].size() - 1];
+      (void)adj_[m].pop_back();
+    }
+  }
   cluster_of_.fill(-1);
-  member_index_.fill(-1);
   for (std::size_t c = 0; c < model->clusters.size(); ++c) {
     for (std::size_t i = 0; i < model->clusters[c].members.size(); ++i) {
       cluster_of_[model->clusters[c].members[i]] = static_cast<std::int8_t>(c);
-      member_index_[model->clusters[c].members[i]] = static_cast<std::int8_t>(i);
     }
   }
   return Status::kOk;
@@ -61,85 +88,262 @@ ScratchResult ScratchIdentifier::identify(const Vec3f* anchor_mm, const std::uin
                                           bool allow_fresh, std::uint32_t budget,
                                           std::int16_t* point_of_marker) noexcept {
   ScratchResult res;
-  const std::size_t n = model_ == nullptr ? 0 : model_->marker_count;
-  for (std::size_t m = 0; m < n; ++m) {
+  n_ = model_ == nullptr ? 0 : model_->marker_count;
+  for (std::size_t m = 0; m < n_; ++m) {
     point_of_marker[m] = -1;
   }
-  if (n == 0 || npoints == 0) {
+  if (n_ == 0 || npoints == 0) {
     return res;
   }
   pts_ = points;
   npts_ = std::min(npoints, kMaxPoints);
   allow_fresh_ = allow_fresh;
-  for (std::size_t m = 0; m < n; ++m) {
+  Bits all{};
+  for (std::size_t p = 0; p < npts_; ++p) {
+    all[p / 64] |= std::uint64_t{1} << (p % 64);
+  }
+  used_ = Bits{};
+  trail_size_ = 0;
+  open_ = 0;
+  for (std::size_t m = 0; m < n_; ++m) {
     anchored_[m] = anchored != nullptr ? anchored[m] : 0;
     if (anchored_[m] != 0) {
       anchor_[m] = anchor_mm[m];
     }
-    cur_[m] = -1;
+    cur_[m] = kUnknown;
     best_[m] = -1;
+    nknown_[m] = 0;
+    dom_[m] = all;
+    open_ += anchored_[m] != 0 ? 0 : 1;
   }
-  std::fill(used_.begin(), used_.begin() + static_cast<std::ptrdiff_t>(npts_), 0);
-  free_count_ = static_cast<int>(npts_);
-
-  // Breadth-first order from the anchors, then from the most connected unreached marker.
-  std::array<std::uint8_t, kMaxMarkers> seen{};
-  fresh_.fill(0);
-  order_size_ = 0;
-  std::size_t head = 0;
-  for (std::size_t m = 0; m < n; ++m) {
-    seen[m] = anchored_[m];
-  }
-  auto expand_from = [&](std::size_t m) {
-    for (const Neighbor& nb : adj_[m]) {
-      if (seen[nb.other] == 0) {
-        seen[nb.other] = 1;
-        order_[order_size_++] = nb.other;
-      }
-    }
-  };
-  for (std::size_t m = 0; m < n; ++m) {
-    if (anchored_[m] != 0) {
-      expand_from(m);
-    }
-  }
-  for (;;) {
-    while (head < order_size_) {
-      expand_from(order_[head++]);
-    }
-    if (!allow_fresh) {
-      break;
-    }
-    std::size_t start = n;
-    std::size_t most = 0;
-    for (std::size_t m = 0; m < n; ++m) {
-      if (seen[m] == 0 && adj_[m].size() > most) {
-        most = adj_[m].size();
-        start = m;
-      }
-    }
-    if (start == n) {
-      break;
-    }
-    seen[start] = 1;
-    fresh_[order_size_] = 1;
-    order_[order_size_++] = static_cast<std::uint8_t>(start);
-  }
-
-  best_labeled_ = -1;
-  best_cost_ = 0.0F;
   work_ = 0;
   budget_ = budget;
-  stop_ = false;
-  search();
+  limit_ = budget;
+  for (std::size_t m = 0; m < n_; ++m) {
+    if (anchored_[m] == 0) {
+      continue;
+    }
+    for (const Neighbor& nb : adj_[m]) {
+      if (!known(nb.other)) {
+        narrow(nb.other, nb, anchor_[m]);
+        ++nknown_[nb.other];
+      }
+    }
+  }
+  trail_size_ = 0;  // the anchors' narrowing is never undone
+  best_labeled_ = -1;
+  best_cost_ = 0.0F;
+  {
+    int open_markers = 0;
+    for (std::size_t m = 0; m < n_; ++m) {
+      open_markers += anchored_[m] != 0 ? 0 : 1;
+    }
+    full_ = std::min(open_markers, static_cast<int>(npts_));
+  }
+  // Pass 1: one greedy descent (cheapest candidate, no alternatives) from every seed: cheap,
+  // and on clean data it already finds the complete labeling. Pass 2: branch and bound with
+  // the rest of the budget, bounded by what pass 1 found.
+  greedy_ = true;
+  max_branch_ = 1;
+  dfs(0, 0.0F);
+  greedy_ = false;
+  max_branch_ = kMaxBranch;
+  limit_ = budget_;
+  dfs(0, 0.0F);
   res.labeled = std::max(best_labeled_, 0);
   res.cost = best_cost_;
   res.work = work_;
   res.budget_exhausted = work_ >= budget_;
-  for (std::size_t m = 0; m < n; ++m) {
+  for (std::size_t m = 0; m < n_; ++m) {
     point_of_marker[m] = best_[m];
   }
   return res;
+}
+
+void ScratchIdentifier::narrow(std::size_t n, const Neighbor& nb, const Vec3f& at) noexcept {
+  Bits& d = dom_[n];
+  for (std::size_t w = 0; w < kWords; ++w) {
+    std::uint64_t bits = d[w] & ~used_[w];
+    while (bits != 0U) {
+      const int b = __builtin_ctzll(bits);
+      bits &= bits - 1U;
+      ++work_;
+      const std::size_t q = w * 64 + static_cast<std::size_t>(b);
+      const float dist = (pts_[q] - at).norm();
+      if (std::fabs(dist - nb.mean_mm) > nb.tol_mm) {
+        d[w] &= ~(std::uint64_t{1} << b);
+      }
+    }
+  }
+  work_ += 4U;  // the bookkeeping of one narrowing
+}
+
+int ScratchIdentifier::available(std::size_t m) const noexcept {
+  int c = 0;
+  for (std::size_t w = 0; w < kWords; ++w) {
+    c += popcount64(dom_[m][w] & ~used_[w]);
+  }
+  return c;
+}
+
+int ScratchIdentifier::pick(bool* seed) noexcept {
+  // Most constrained open marker with a known neighbour; else a seed for a new component.
+  int best = -1;
+  int best_avail = 0;
+  int best_known = 0;
+  for (std::size_t m = 0; m < n_; ++m) {
+    if (cur_[m] != kUnknown || anchored_[m] != 0 || nknown_[m] == 0) {
+      continue;
+    }
+    const int a = available(m);
+    if (best < 0 || a < best_avail || (a == best_avail && nknown_[m] > best_known)) {
+      best = static_cast<int>(m);
+      best_avail = a;
+      best_known = nknown_[m];
+    }
+  }
+  *seed = false;
+  if (best >= 0 || !allow_fresh_) {
+    return best;
+  }
+  std::size_t most = 0;
+  for (std::size_t m = 0; m < n_; ++m) {
+    if (cur_[m] == kUnknown && anchored_[m] == 0 && adj_[m].size() > most) {
+      most = adj_[m].size();
+      best = static_cast<int>(m);
+    }
+  }
+  *seed = best >= 0;
+  return best;
+}
+
+float ScratchIdentifier::residual(std::size_t m, std::size_t p) noexcept {
+  float r2 = 0.0F;
+  for (const Neighbor& nb : adj_[m]) {
+    if (!known(nb.other)) {
+      continue;
+    }
+    const float e = ((pts_[p] - pos_of(nb.other)).norm() - nb.mean_mm) / nb.tol_mm;
+    r2 += e * e;
+  }
+  work_ += static_cast<std::uint32_t>(adj_[m].size());
+  return r2;
+}
+
+void ScratchIdentifier::dfs(int labeled, float cost) noexcept {
+  // Every partial labeling is a solution (the open markers absent): keep the best so far, so
+  // that an exhausted budget still returns the deepest consistent labeling.
+  if (labeled > best_labeled_ || (labeled == best_labeled_ && cost < best_cost_)) {
+    best_labeled_ = labeled;
+    best_cost_ = cost;
+    for (std::size_t m = 0; m < n_; ++m) {
+      best_[m] = cur_[m] >= 0 ? cur_[m] : std::int16_t{-1};
+    }
+  }
+  if (work_ >= budget_ || work_ >= limit_ || (complete_stop_ && best_labeled_ >= full_)) {
+    return;
+  }
+  // Bound: every open marker with a candidate left could still be labeled.
+  int ub = labeled;
+  for (std::size_t m = 0; m < n_; ++m) {
+    if (cur_[m] == kUnknown && anchored_[m] == 0 && (allow_fresh_ || nknown_[m] > 0) &&
+        available(m) > 0) {
+      ++ub;
+    }
+  }
+  if (ub < best_labeled_ || (ub == best_labeled_ && cost >= best_cost_)) {
+    return;
+  }
+  bool seed = false;
+  const int mi = pick(&seed);
+  if (mi < 0) {
+    return;
+  }
+  const auto m = static_cast<std::size_t>(mi);
+  // Candidates cheapest first.
+  std::array<std::int16_t, kMaxPoints> cand{};
+  std::array<float, kMaxPoints> cc{};
+  std::size_t nc = 0;
+  for (std::size_t w = 0; w < kWords; ++w) {
+    std::uint64_t bits = dom_[m][w] & ~used_[w];
+    while (bits != 0U) {
+      const int b = __builtin_ctzll(bits);
+      bits &= bits - 1U;
+      const std::size_t p = w * 64 + static_cast<std::size_t>(b);
+      const float r2 = seed ? 0.0F : residual(m, p);
+      std::size_t k = nc++;
+      while (k > 0 && cc[k - 1] > r2) {
+        cand[k] = cand[k - 1];
+        cc[k] = cc[k - 1];
+        --k;
+      }
+      cand[k] = static_cast<std::int16_t>(p);
+      cc[k] = r2;
+    }
+  }
+  const std::size_t tries = seed ? nc : std::min(nc, max_branch_);
+  const std::uint32_t outer_limit = limit_;
+  for (std::size_t k = 0; k < tries; ++k) {
+    if (work_ >= budget_ || work_ >= outer_limit) {
+      break;
+    }
+    const auto p = static_cast<std::size_t>(cand[k]);
+    if (!rigid_ok(m, pts_[p])) {
+      continue;
+    }
+    if (seed) {
+      // Each seed point gets its share of what is left, so that a bad first seed cannot spend
+      // the whole budget.
+      const std::uint32_t left = std::min(budget_, outer_limit) - work_;
+      limit_ = work_ + left / static_cast<std::uint32_t>(tries - k);
+    }
+    try_value(m, cand[k], labeled, cost + cc[k]);
+    limit_ = outer_limit;
+  }
+  if (greedy_ && tries > 0 && !seed) {
+    return;  // first pass: one descent per seed
+  }
+  // Absent (occluded, or a candidate that belongs to nobody).
+  cur_[m] = kAbsent;
+  --open_;
+  dfs(labeled, cost);
+  ++open_;
+  cur_[m] = kUnknown;
+}
+
+void ScratchIdentifier::try_value(std::size_t m, std::int16_t p, int labeled, float cost) noexcept {
+  const auto pu = static_cast<std::size_t>(p);
+  const std::size_t mark = trail_size_;
+  cur_[m] = p;
+  --open_;
+  used_[pu / 64] |= std::uint64_t{1} << (pu % 64);
+  for (const Neighbor& nb : adj_[m]) {
+    const std::size_t o = nb.other;
+    if (known(o) || cur_[o] == kAbsent) {
+      continue;
+    }
+    if (trail_size_ < kTrail) {
+      trail_[trail_size_].marker = static_cast<std::uint8_t>(o);
+      trail_[trail_size_].dom = dom_[o];
+      ++trail_size_;
+      narrow(o, nb, pts_[pu]);
+    }
+    ++nknown_[o];
+  }
+  dfs(labeled + 1, cost);
+  for (const Neighbor& nb : adj_[m]) {
+    const std::size_t o = nb.other;
+    if (!known(o) && cur_[o] != kAbsent && o != m) {
+      --nknown_[o];
+    }
+  }
+  while (trail_size_ > mark) {
+    --trail_size_;
+    dom_[trail_[trail_size_].marker] = trail_[trail_size_].dom;
+  }
+  used_[pu / 64] &= ~(std::uint64_t{1} << (pu % 64));
+  ++open_;
+  cur_[m] = kUnknown;
 }
 
 bool ScratchIdentifier::rigid_ok(std::size_t marker, const Vec3f& pos) noexcept {
@@ -170,258 +374,6 @@ bool ScratchIdentifier::rigid_ok(std::size_t marker, const Vec3f& pos) noexcept 
   const dsp::RigidFitResult fit =
       dsp::fit_rigid(cl.layout_mm.data(), obs.data(), cl.members.size(), mask);
   return fit.status != dsp::RigidFitStatus::kOk || fit.rms_residual_mm <= params_.rigid_tol_mm;
-}
-
-int ScratchIdentifier::best_candidate(std::size_t m, float* r2_out) noexcept {
-  int best = -1;
-  float best_r2 = 0.0F;
-  for (std::size_t p = 0; p < npts_; ++p) {
-    if (used_[p] != 0) {
-      continue;
-    }
-    float r2 = 0.0F;
-    bool ok = true;
-    bool any = false;
-    for (const Neighbor& nb : adj_[m]) {
-      if (!known(nb.other)) {
-        continue;
-      }
-      any = true;
-      ++work_;
-      const float d = (pts_[p] - pos_of(nb.other)).norm();
-      const float r = (d - nb.mean_mm) / nb.tol_mm;
-      if (r > 1.0F || r < -1.0F) {
-        ok = false;
-        break;
-      }
-      r2 += r * r;
-    }
-    if (!ok || !any || (best >= 0 && r2 >= best_r2)) {
-      continue;
-    }
-    if (!rigid_ok(m, pts_[p])) {
-      continue;
-    }
-    best = static_cast<int>(p);
-    best_r2 = r2;
-  }
-  *r2_out = best_r2;
-  return best;
-}
-
-void ScratchIdentifier::greedy(std::size_t d0, std::size_t d1, int* labeled, float* cost) noexcept {
-  for (std::size_t d = d0; d < d1; ++d) {
-    const std::size_t m = order_[d];
-    float r2 = 0.0F;
-    const int p = best_candidate(m, &r2);
-    if (p >= 0) {
-      cur_[m] = static_cast<std::int16_t>(p);
-      used_[static_cast<std::size_t>(p)] = 1;
-      ++*labeled;
-      *cost += r2;
-    }
-  }
-}
-
-void ScratchIdentifier::undo(std::size_t d0, std::size_t d1) noexcept {
-  for (std::size_t d = d0; d < d1; ++d) {
-    const std::size_t m = order_[d];
-    if (cur_[m] >= 0) {
-      used_[static_cast<std::size_t>(cur_[m])] = 0;
-      cur_[m] = -1;
-    }
-  }
-}
-
-// Component by component (breadth-first order): a component anchored to known markers is
-// labeled greedily (best consistent candidate per marker); a fresh component tries every free
-// point for its first marker and keeps the start whose greedy labeling is the largest (then
-// cheapest). Cost per fresh component: points x markers x neighbours distance checks.
-void ScratchIdentifier::search() noexcept {
-  int total = 0;
-  float total_cost = 0.0F;
-  std::size_t d = 0;
-  while (d < order_size_) {
-    std::size_t e = d + 1;
-    while (e < order_size_ && fresh_[e] == 0) {
-      ++e;
-    }
-    if (fresh_[d] == 0 || !allow_fresh_) {
-      greedy(d, e, &total, &total_cost);
-      d = e;
-      continue;
-    }
-    const std::size_t m0 = order_[d];
-    int best_l = 0;
-    float best_c = 0.0F;
-    int best_p = -1;
-    for (std::size_t p = 0; p < npts_ && work_ < budget_; ++p) {
-      if (used_[p] != 0) {
-        continue;
-      }
-      ++work_;
-      if (!rigid_ok(m0, pts_[p])) {
-        continue;
-      }
-      cur_[m0] = static_cast<std::int16_t>(p);
-      used_[p] = 1;
-      int l = 1;
-      float c = 0.0F;
-      greedy(d + 1, e, &l, &c);
-      if (l > best_l || (l == best_l && c < best_c)) {
-        best_l = l;
-        best_c = c;
-        best_p = static_cast<int>(p);
-        for (std::size_t k = d; k < e; ++k) {
-          best_[order_[k]] = cur_[order_[k]];
-        }
-      }
-      undo(d + 1, e);
-      used_[p] = 0;
-      cur_[m0] = -1;
-    }
-    if (best_p >= 0 && best_l >= 3) {
-      for (std::size_t k = d; k < e; ++k) {
-        cur_[order_[k]] = best_[order_[k]];
-        if (cur_[order_[k]] >= 0) {
-          used_[static_cast<std::size_t>(cur_[order_[k]])] = 1;
-        }
-      }
-      total += best_l;
-      total_cost += best_c;
-    }
-    d = e;
-  }
-  best_labeled_ = total;
-  best_cost_ = total_cost;
-  for (std::size_t k = 0; k < order_size_; ++k) {
-    best_[order_[k]] = cur_[order_[k]];
-  }
-}
-
-void ScratchIdentifier::dfs(std::size_t depth, int labeled, float cost) noexcept {
-  if (stop_) {
-    return;
-  }
-  const int remaining = static_cast<int>(order_size_ - depth);
-  const int free_pts = free_count_;
-  const int bound = labeled + std::min(remaining, free_pts);
-  if (bound < best_labeled_ || (bound == best_labeled_ && cost >= best_cost_)) {
-    return;
-  }
-  if (depth == order_size_ || free_pts == 0) {
-    if (labeled > best_labeled_ || (labeled == best_labeled_ && cost < best_cost_)) {
-      best_labeled_ = labeled;
-      best_cost_ = cost;
-      for (std::size_t k = 0; k < order_size_; ++k) {
-        best_[order_[k]] = cur_[order_[k]];
-      }
-      if (labeled == static_cast<int>(order_size_) || free_pts == 0) {
-        // Nothing can beat it on the count; a lower cost could, but the budget is better spent
-        // elsewhere: the first complete labeling is accepted.
-        stop_ = depth == order_size_ && labeled == static_cast<int>(order_size_);
-      }
-    }
-    return;
-  }
-  if (work_ >= budget_) {
-    stop_ = true;
-    return;
-  }
-  const std::size_t m = order_[depth];
-  bool any_known = false;
-  for (const Neighbor& nb : adj_[m]) {
-    if (known(nb.other)) {
-      any_known = true;
-      break;
-    }
-  }
-  if (!any_known) {
-    if (allow_fresh_) {
-      for (std::size_t p = 0; p < npts_ && !stop_; ++p) {
-        if (used_[p] != 0) {
-          continue;
-        }
-        ++work_;
-        if (!rigid_ok(m, pts_[p])) {
-          continue;
-        }
-        used_[p] = 1;
-        --free_count_;
-        cur_[m] = static_cast<std::int16_t>(p);
-        dfs(depth + 1, labeled + 1, cost);
-        cur_[m] = -1;
-        used_[p] = 0;
-        ++free_count_;
-      }
-    }
-    dfs(depth + 1, labeled, cost);
-    return;
-  }
-  // Candidates consistent with every known neighbour, best kMaxBranch by residual.
-  std::array<std::int16_t, kMaxBranch> cand{};
-  std::array<float, kMaxBranch> cand_cost{};
-  std::size_t nc = 0;
-  for (std::size_t p = 0; p < npts_; ++p) {
-    if (used_[p] != 0) {
-      continue;
-    }
-    float r2 = 0.0F;
-    bool ok = true;
-    for (const Neighbor& nb : adj_[m]) {
-      if (!known(nb.other)) {
-        continue;
-      }
-      ++work_;
-      const float d = (pts_[p] - pos_of(nb.other)).norm();
-      const float r = (d - nb.mean_mm) / nb.tol_mm;
-      if (r > 1.0F || r < -1.0F) {
-        ok = false;
-        break;
-      }
-      r2 += r * r;
-    }
-    if (!ok) {
-      continue;
-    }
-    if (nc < kMaxBranch) {
-      cand[nc] = static_cast<std::int16_t>(p);
-      cand_cost[nc] = r2;
-      ++nc;
-    } else {
-      std::size_t worst = 0;
-      for (std::size_t k = 1; k < nc; ++k) {
-        if (cand_cost[k] > cand_cost[worst]) {
-          worst = k;
-        }
-      }
-      if (r2 < cand_cost[worst]) {
-        cand[worst] = static_cast<std::int16_t>(p);
-        cand_cost[worst] = r2;
-      }
-    }
-  }
-  // Insertion sort by residual.
-  for (std::size_t i = 1; i < nc; ++i) {
-    for (std::size_t j = i; j > 0 && cand_cost[j] < cand_cost[j - 1]; --j) {
-      std::swap(cand_cost[j], cand_cost[j - 1]);
-      std::swap(cand[j], cand[j - 1]);
-    }
-  }
-  for (std::size_t k = 0; k < nc && !stop_; ++k) {
-    const auto p = static_cast<std::size_t>(cand[k]);
-    if (!rigid_ok(m, pts_[p])) {
-      continue;
-    }
-    used_[p] = 1;
-    --free_count_;
-    cur_[m] = cand[k];
-    dfs(depth + 1, labeled + 1, cost + cand_cost[k]);
-    cur_[m] = -1;
-    used_[p] = 0;
-    ++free_count_;
-  }
-  dfs(depth + 1, labeled, cost);
 }
 
 }  // namespace core::engine

@@ -260,6 +260,18 @@ MarkerModel learn_model(const Recording& r, const LearnOptions& o) {
       const std::size_t j = c[k].second;
       chosen[std::min(i, j) * n + std::max(i, j)] = 1;
     }
+    // The most stable pairs of a marker usually lie on its own segment; a few to other segments
+    // connect the constraint graph, so that identification can tell one segment from its
+    // mirror image on the other side of the body.
+    std::size_t cross = 0;
+    for (std::size_t k = 0; k < c.size() && cross < o.cross_constraints_per_marker; ++k) {
+      const std::size_t j = c[k].second;
+      if (cluster_of[i] >= 0 && cluster_of[i] == cluster_of[j]) {
+        continue;
+      }
+      ++cross;
+      chosen[std::min(i, j) * n + std::max(i, j)] = 1;
+    }
   }
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = i + 1; j < n; ++j) {

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <memory>
@@ -201,6 +202,7 @@ SimResult score_outputs(const Recording& truth, const std::vector<int>& model_in
   r.plot_state.assign(frames, 0);
   r.plot_visible.assign(frames, 0);
 
+  const bool trace = std::getenv("GAPLESS_SIM_TRACE") != nullptr;  // developer aid
   for (std::size_t k = 0; k < outputs.size(); ++k) {
     const std::size_t f = frame_index[k];
     const SimFrame& sf = input.frames[f];
@@ -284,6 +286,23 @@ SimResult score_outputs(const Recording& truth, const std::vector<int>& model_in
         }
         r.plot_state[f] = static_cast<std::uint8_t>(s.state);
         r.plot_visible[f] = want >= 0 ? 1 : 0;
+      }
+    }
+    if (trace) {
+      std::fprintf(stderr, "trace frame %zu: visible %zu correct %zu points %zu new %u ghosts %u\n",
+                   f, vis, ok, sf.points.size(), out.counters.new_tracks,
+                   out.counters.ghosts_rejected);
+      for (std::size_t m = 0; m < markers && m < out.markers.size(); ++m) {
+        const int ep = points[k][m];
+        const int want = tp[f * markers + m];
+        if (ep != want) {
+          const int on = ep >= 0 && static_cast<std::size_t>(ep) < sf.truth.size()
+                             ? sf.truth[static_cast<std::size_t>(ep)]
+                             : -9;
+          std::fprintf(stderr, "  %s: want %d got %d (truth of got: %d) state %d\n",
+                       marker_name(model, m).c_str(), want, ep, on,
+                       static_cast<int>(out.markers[m].state));
+        }
       }
     }
     r.visible += vis;

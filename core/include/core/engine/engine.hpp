@@ -85,6 +85,9 @@ struct EngineConfig {
   float gate_sigma = 4.0F;
   float gate_min_mm = 4.0F;
   float gate_max_mm = 100.0F;
+  /// Fastest marker motion expected (mm/s): the gate of a track too young to know its
+  /// velocity, and how far a point that keeps the marker's source id may have moved.
+  float max_speed_mm_per_s = 10000.0F;
   /// Acceleration assumed by the own-history error model: e(k) = 0.5 a (k dt)^2 (mm/s^2).
   float own_accel_mm_per_s2 = 8000.0F;
   /// Own-history predictions are given up after this many frames (0 = 2 s).
@@ -106,7 +109,7 @@ struct EngineConfig {
   /// A point farther than this from every measured marker is a ghost (0 = from the model).
   float far_ghost_mm = 0.0F;
   /// Work budget of one identification search (distance checks).
-  std::uint32_t scratch_budget = 1000000;
+  std::uint32_t scratch_budget = 10000000;
   /// Health: degraded when at least this share of markers is filled or missing.
   float degraded_share = 0.25F;
 };
@@ -173,6 +176,7 @@ class Engine {
     float innov_ms_mm2 = 0.0F;  // running mean square of 1-frame innovations (gating)
     float tol_scale = 1.0F;
     int since_acquired = 0;  // frames since the last (re)acquisition after a gap
+    int run = 0;             // consecutive measured frames (velocity known after 3)
     std::uint32_t source_id = 0;
     int since_meas = 0;  // frames since the last measurement (0 = measured this frame)
     int gap_before = 0;  // missing frames before this frame's measurement
@@ -221,6 +225,7 @@ class Engine {
   dsp::AverageVelocityParams avp_params_{};
   bool configured_ = false;
   float far_ghost_mm_ = 1000.0F;
+  float sid_reach_mm_ = 100.0F;  // per frame since the last measurement
   int max_predict_frames_ = 400;
   std::array<FixedVector<Neighbor, kMaxNeighbors>, kMaxMarkers> adj_{};
   std::array<std::int8_t, kMaxMarkers> cluster_of_{};

@@ -1,15 +1,16 @@
 // ScratchIdentifier: labels anonymous points with model markers from the model's distance
-// structure alone (pairwise constraints; rigid clusters of >= 4 known members must also fit
-// their reference layout with a proper rotation, which rejects mirror-image labelings).
-// Markers in breadth-first order of the constraint graph (each after one of its neighbours);
-// each constraint component is labeled greedily (best consistent candidate per marker), a
-// component without known markers tries every free point for its first marker and keeps the
-// largest (then cheapest) labeling; stopped by a work budget. (A depth-first branch-and-bound
-// variant, dfs(), is kept for small problems but not used: it spent the budget in the first
-// start's subtree on real data.) With anchors (markers already known this frame) it labels
-// candidate points against them; without, it starts from nothing (start-up, total loss). Callers:
-// core::engine::Engine; tests. Cost: bounded by `budget` distance checks (+ one 3x3 SVD per rigid
-// check); no heap, no exceptions, recursion depth <= kMaxMarkers. Units: mm.
+// structure alone: a constraint-satisfaction search. Each marker's domain is a bit set of the
+// points; labeling marker m with point p narrows every neighbour's domain to the points whose
+// distance to p fits their constraint (forward checking). The next marker is the one with the
+// fewest candidates among those with a known neighbour (most constrained first); a marker with no
+// candidate left is absent; values are tried cheapest first (squared normalised residuals), then
+// "absent". Branch and bound maximises the number of labeled markers, then minimises the cost.
+// Rigid clusters of >= 4 known members must fit their reference layout with a proper rotation,
+// which rejects mirror-image labelings. Without any known marker (start-up, total loss) every
+// point is tried for a seed marker, each seed with its share of the work budget. With anchors
+// (markers already known this frame) it labels candidate points against them.
+// Callers: core::engine::Engine; tests. Cost: bounded by `budget` distance checks (+ one 3x3 SVD
+// per rigid check); no heap, no exceptions, recursion depth <= kMaxMarkers. Units: mm.
 #pragma once
 
 #include <array>
@@ -24,7 +25,8 @@
 
 namespace core::engine {
 
-inline constexpr std::size_t kMaxBranch = 6;
+/// Values tried per marker below the seed (the cheapest ones), besides "absent".
+inline constexpr std::size_t kMaxBranch = 4;
 
 struct ScratchParams {
   float margin_std = 3.0F;  // tolerance = margin_std x sqrt(std^2 + 2 noise^2) + tol_mm
@@ -52,17 +54,28 @@ class ScratchIdentifier {
                          std::int16_t* point_of_marker) noexcept;
 
  private:
+  static constexpr std::size_t kWords = (kMaxPoints + 63) / 64;
+  using Bits = std::array<std::uint64_t, kWords>;
   struct Neighbor {
     MarkerIndex other = 0;
     float mean_mm = 0.0F;
     float tol_mm = 0.0F;
   };
-  void dfs(std::size_t depth, int labeled, float cost) noexcept;
-  void search() noexcept;
-  void greedy(std::size_t d0, std::size_t d1, int* labeled, float* cost) noexcept;
-  void undo(std::size_t d0, std::size_t d1) noexcept;
-  int best_candidate(std::size_t m, float* r2) noexcept;
+  struct TrailEntry {
+    std::uint8_t marker = 0;
+    Bits dom{};
+  };
+  static constexpr std::size_t kTrail = kMaxMarkers * kMaxNeighbors;
+  static constexpr std::int16_t kUnknown = -1;
+  static constexpr std::int16_t kAbsent = -2;
+
+  void dfs(int labeled, float cost) noexcept;
+  void try_value(std::size_t m, std::int16_t p, int labeled, float cost) noexcept;
+  int pick(bool* seed) noexcept;
+  float residual(std::size_t m, std::size_t p) noexcept;
   bool rigid_ok(std::size_t marker, const Vec3f& pos) noexcept;
+  void narrow(std::size_t n, const Neighbor& nb, const Vec3f& at) noexcept;
+  [[nodiscard]] int available(std::size_t m) const noexcept;
   [[nodiscard]] bool known(std::size_t m) const noexcept {
     return anchored_[m] != 0 || cur_[m] >= 0;
   }
@@ -74,12 +87,9 @@ class ScratchIdentifier {
   ScratchParams params_{};
   std::array<FixedVector<Neighbor, kMaxNeighbors>, kMaxMarkers> adj_{};
   std::array<std::int8_t, kMaxMarkers> cluster_of_{};
-  std::array<std::int8_t, kMaxMarkers> member_index_{};
 
   // Search state.
-  std::array<std::uint8_t, kMaxMarkers> order_{};
-  std::array<std::uint8_t, kMaxMarkers> fresh_{};
-  std::size_t order_size_ = 0;
+  std::size_t n_ = 0;
   std::array<std::uint8_t, kMaxMarkers> anchored_{};
   std::array<Vec3f, kMaxMarkers> anchor_{};
   const Vec3f* pts_ = nullptr;
@@ -87,13 +97,21 @@ class ScratchIdentifier {
   bool allow_fresh_ = false;
   std::array<std::int16_t, kMaxMarkers> cur_{};
   std::array<std::int16_t, kMaxMarkers> best_{};
-  std::array<std::uint8_t, kMaxPoints> used_{};
-  int free_count_ = 0;
+  std::array<std::uint8_t, kMaxMarkers> nknown_{};  // known neighbours of each marker
+  std::array<Bits, kMaxMarkers> dom_{};
+  Bits used_{};
+  std::array<TrailEntry, kTrail> trail_{};
+  std::size_t trail_size_ = 0;
+  int open_ = 0;  // markers neither known nor absent
   int best_labeled_ = -1;
   float best_cost_ = 0.0F;
   std::uint32_t work_ = 0;
   std::uint32_t budget_ = 0;
-  bool stop_ = false;
+  std::uint32_t limit_ = 0;  // work limit of the current seed's subtree
+  int full_ = 0;             // the most markers a labeling can have
+  bool complete_stop_ = true;
+  bool greedy_ = false;
+  std::size_t max_branch_ = kMaxBranch;
 };
 
 }  // namespace core::engine

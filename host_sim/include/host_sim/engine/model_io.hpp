@@ -26,6 +26,8 @@ struct LearnOptions {
   double cluster_std_rel = 0.01;
   /// Constraints kept per marker (its most stable pairs) and the loosest std accepted.
   std::size_t constraints_per_marker = 6;
+  /// Further constraints per marker to markers outside its rigid cluster (the most stable).
+  std::size_t cross_constraints_per_marker = 4;
   double constraint_std_max_mm = 25.0;
   /// Pairs seen together in fewer than this share of the frames are ignored.
   double min_covisible_share = 0.5;
