@@ -58,9 +58,13 @@ void Loop::cycle(std::uint64_t scheduled_us) noexcept {
       continue;
     }
     ++taken;
-    processor_.process(in_, out_);
+    const bool produced = processor_.process(in_, out_);
     ++stats_.frames_processed;
     processed_this_cycle_ = true;
+    if (!produced) {
+      continue;  // an output lag still filling: nothing to publish for this frame yet
+    }
+    ++stats_.frames_published;
     if (sink_.publish(out_) != core::Status::kOk) {
       ++stats_.publish_failures;
     }

@@ -1,8 +1,10 @@
 // gaplessd: the box's daemon. Composition root: reads and validates the config, builds the
 // Linux HAL objects and the loop once (statics), starts the input reader thread and the stats
 // thread, applies the real-time setup to the loop thread (this one), tells systemd READY=1 and
-// runs the 200 Hz loop until SIGTERM/SIGINT. `--check-config` validates and exits 0/1;
-// `--self-test N` runs N cycles with no input and prints the loop statistics.
+// runs the 200 Hz loop until SIGTERM/SIGINT. The frame processor is the model-based engine
+// (firmware::EngineProcessor, output lag_frames late) when the config names a model file, read
+// and checked at start, else the source-id labeler. `--check-config` validates (the model file
+// too) and exits 0/1; `--self-test N` runs N cycles with no input and prints the loop statistics.
 #include <pthread.h>
 #include <signal.h>
 
@@ -17,7 +19,9 @@
 
 #include "core/protocol/wire.hpp"
 #include "firmware/config.hpp"
+#include "firmware/engine_processor.hpp"
 #include "firmware/loop.hpp"
+#include "firmware/model_file.hpp"
 #include "firmware/source_id_processor.hpp"
 #include "firmware/stats_report.hpp"
 #include "hal/linux/gpiod_status_output.hpp"
@@ -67,14 +71,58 @@ extern "C" void on_signal(int /*sig*/) {
   }
 }
 
-/// The processor seam: the model-based engine replaces this when it is integrated.
-firmware::FrameProcessor* make_processor(const firmware::DaemonConfig& cfg, std::string& error) {
+/// The marker model named in the config, read and checked at start (also by --check-config):
+/// a bad file stops the daemon with file, line and field. nullptr when none is configured.
+const core::engine::MarkerModel* load_model(const firmware::DaemonConfig& cfg, std::string& error) {
+  static core::engine::MarkerModel model;  // large: a static, never on the stack
+  if (cfg.model_path.empty()) {
+    return nullptr;
+  }
+  if (!firmware::read_model_file(cfg.model_path, model, error)) {
+    error = cfg.path + ": model: " + error;
+    return nullptr;
+  }
+  return &model;
+}
+
+/// The processor: the model-based engine when the config names a model, else the source-id
+/// labeler (slot k = the k-th source id seen).
+firmware::FrameProcessor* make_processor(const firmware::DaemonConfig& cfg,
+                                         const core::engine::MarkerModel* model,
+                                         std::string& error) {
+  if (model != nullptr) {
+    static firmware::EngineProcessor engine;  // ~0.8 MB: a static
+    core::engine::EngineConfig ec;
+    ec.rate_hz = static_cast<float>(cfg.rate_hz);
+    if (engine.configure(*model, ec, static_cast<int>(cfg.lag_frames)) != core::Status::kOk) {
+      error = cfg.path + ": model: the engine rejected '" + cfg.model_path + "' with lag_frames " +
+              std::to_string(cfg.lag_frames);
+      return nullptr;
+    }
+    return &engine;
+  }
   static firmware::SourceIdProcessor processor;
   if (processor.configure(cfg.markers) != core::Status::kOk) {
     error = cfg.path + ": markers: expected 1.." + std::to_string(core::kMaxMarkers);
     return nullptr;
   }
   return &processor;
+}
+
+/// Marker names for the names message: the config's `names`, else the model's markers.
+std::vector<core::protocol::MarkerName> stream_names(const firmware::DaemonConfig& cfg,
+                                                     const core::engine::MarkerModel* model) {
+  std::vector<core::protocol::MarkerName> names;
+  for (const std::string& n : cfg.names) {
+    names.push_back(core::protocol::make_marker_name(n.c_str()));
+  }
+  if (names.empty() && model != nullptr) {
+    for (std::size_t i = 0; i < model->marker_count; ++i) {
+      names.push_back(
+          core::protocol::make_marker_name(firmware::model_marker_name(*model, i).c_str()));
+    }
+  }
+  return names;
 }
 
 /// Runs `fn` on a new thread with SIGTERM/SIGINT blocked, so only the loop thread handles them.
@@ -116,7 +164,7 @@ int self_test(long cycles) {
   return 0;
 }
 
-int run(const firmware::DaemonConfig& cfg) {
+int run(const firmware::DaemonConfig& cfg, const core::engine::MarkerModel* model) {
   std::string error;
   static hal::linux::MonotonicClock clock;
   static hal::linux::UdpFrameSource udp_in;
@@ -146,7 +194,7 @@ int run(const firmware::DaemonConfig& cfg) {
     return 1;
   }
   static hal::linux::SdNotifyWatchdog watchdog(clock);
-  firmware::FrameProcessor* processor = make_processor(cfg, error);
+  firmware::FrameProcessor* processor = make_processor(cfg, model, error);
   if (processor == nullptr) {
     std::fprintf(stderr, "gaplessd: %s\n", error.c_str());
     return 1;
@@ -160,10 +208,7 @@ int run(const firmware::DaemonConfig& cfg) {
   static firmware::StatsPublisher publisher;
   loop.set_observer(&publisher);
 
-  std::vector<core::protocol::MarkerName> names;
-  for (const std::string& n : cfg.names) {
-    names.push_back(core::protocol::make_marker_name(n.c_str()));
-  }
+  const std::vector<core::protocol::MarkerName> names = stream_names(cfg, model);
 
   struct sigaction sa {};
   sa.sa_handler = on_signal;
@@ -237,6 +282,17 @@ int run(const firmware::DaemonConfig& cfg) {
       cfg.udp_out.host.c_str(), static_cast<unsigned>(cfg.udp_out.port), rt.locked ? "yes" : "no",
       rt.fifo ? std::to_string(cfg.realtime.priority).c_str() : "no",
       rt.pinned ? std::to_string(cfg.realtime.cpu).c_str() : "any");
+  if (model != nullptr) {
+    std::fprintf(stderr,
+                 "gaplessd: engine: model %s (%zu markers, %zu clusters, %zu constraints), "
+                 "lag %u frames (output %.1f ms late)\n",
+                 cfg.model_path.c_str(), model->marker_count, model->clusters.size(),
+                 model->constraints.size(), static_cast<unsigned>(cfg.lag_frames),
+                 1e3 * static_cast<double>(cfg.lag_frames) / cfg.rate_hz);
+  } else {
+    std::fprintf(stderr, "gaplessd: no model configured: source-id labeler, %u marker slots\n",
+                 static_cast<unsigned>(cfg.markers));
+  }
   (void)watchdog.ready();
   (void)watchdog.status("running");
 
@@ -311,9 +367,15 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "gaplessd: %s: %zu error(s)\n", config_path, cr.errors.size());
     return 1;
   }
+  std::string model_error;
+  const core::engine::MarkerModel* model = load_model(cr.config, model_error);
+  if (!cr.config.model_path.empty() && model == nullptr) {
+    std::fprintf(stderr, "%s\ngaplessd: %s: 1 error(s)\n", model_error.c_str(), config_path);
+    return 1;
+  }
   if (check_only) {
     std::printf("%s: ok\n", config_path);
     return 0;
   }
-  return run(cr.config);
+  return run(cr.config, model);
 }

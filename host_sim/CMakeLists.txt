@@ -6,7 +6,8 @@ find_package(Threads REQUIRED)
 file(GLOB_RECURSE GAPLESS_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(host_sim_lib STATIC ${GAPLESS_HOST_SOURCES})
 target_include_directories(host_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(host_sim_lib PUBLIC core hal_sim firmware_app CLI11::CLI11 Threads::Threads
+target_link_libraries(host_sim_lib PUBLIC core hal_sim firmware_app firmware_model_file CLI11::CLI11
+  Threads::Threads
   PRIVATE gapless_warnings)
 
 add_executable(gapless main.cpp)

@@ -2,19 +2,17 @@
 // markers) at 200 Hz; a model is learned from its first, fault-free seconds; the rest gets the
 // default faults (occlusions up to 1 s, anonymised reappearances, ghosts, swaps, noise, dropped
 // frames) and is streamed through the firmware loop over the simulated HAL (virtual clock,
-// replay source, recording sink, recorded LEDs) into the real-time engine; the output is scored
-// against the truth like `gapless sim` does.
+// replay source, recording sink, recorded LEDs) into firmware::EngineProcessor, the processor
+// gaplessd runs (engine/loop_run.hpp); the output is scored against the truth like `gapless sim`.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <memory>
 #include <random>
 
 #include "core/engine/engine.hpp"
-#include "firmware/loop.hpp"
-#include "hal/sim/recording_sink.hpp"
-#include "hal/sim/replay_source.hpp"
-#include "hal/sim/virtual_clock.hpp"
+#include "firmware/engine_processor.hpp"
 #include "host_sim/commands.hpp"
+#include "host_sim/engine/loop_run.hpp"
 #include "host_sim/engine/model_io.hpp"
 #include "host_sim/engine/sim.hpp"
 #include "host_sim/error.hpp"
@@ -22,32 +20,6 @@
 
 namespace host_sim {
 namespace {
-
-// Runs the engine in the loop and keeps, per processed frame, which input point each marker
-// took (for scoring; the vector is reserved in the configure phase).
-class EngineProcessor final : public firmware::FrameProcessor {
- public:
-  EngineProcessor(core::engine::Engine& e, std::size_t frames) : engine_(e) {
-    points_.reserve(frames * e.marker_count());
-    numbers_.reserve(frames);
-  }
-  void process(const core::PointFrame& in, core::MarkerFrame& out) noexcept override {
-    engine_.step(in, out);
-    if (numbers_.size() < numbers_.capacity()) {
-      numbers_.push_back(in.frame_number);
-      for (std::size_t m = 0; m < engine_.marker_count(); ++m) {
-        points_.push_back(engine_.assigned_point(m));
-      }
-    }
-  }
-  [[nodiscard]] const std::vector<int>& points() const noexcept { return points_; }
-  [[nodiscard]] const std::vector<std::uint64_t>& numbers() const noexcept { return numbers_; }
-
- private:
-  core::engine::Engine& engine_;
-  std::vector<int> points_;
-  std::vector<std::uint64_t> numbers_;
-};
 
 Recording tail(const Recording& r, std::size_t from) {
   Recording s = r;
@@ -77,53 +49,28 @@ int run_demo(double seconds, std::uint64_t seed, double learn_seconds) {
   const std::size_t frames = truth.frame_count();
 
   const auto period_us = static_cast<std::uint64_t>(1e6 / truth.rate_hz);
-  hal::sim::VirtualClock clock(0);
-  hal::sim::ReplaySource source(clock);
-  std::vector<hal::sim::ReplaySource::Timed> timed;
-  timed.reserve(frames);
-  for (std::size_t f = 0; f < frames; ++f) {
-    const engine::SimFrame& sf = input.frames[f];
-    if (sf.dropped) {
-      continue;
-    }
-    hal::sim::ReplaySource::Timed t;
-    t.deliver_at_us = (f + 1) * period_us - period_us / 2;
-    t.frame.frame_number = sf.frame_number;
-    t.frame.stamp_us = sf.stamp_us;
-    for (const core::Point& p : sf.points) {
-      (void)t.frame.points.push_back(p);
-    }
-    timed.push_back(t);
-  }
-  source.load(std::move(timed));
-  hal::sim::RecordingSink sink(frames);
-  hal::sim::RecordingStatusOutput leds(clock, frames + 16);
-  hal::sim::CountingWatchdog watchdog;
-  auto eng = std::make_unique<core::engine::Engine>();
   core::engine::EngineConfig cfg;
   cfg.rate_hz = static_cast<float>(truth.rate_hz);
-  if (eng->configure(model, cfg) != core::Status::kOk) {
-    throw Error("demo: the engine rejected the learned model");
-  }
-  EngineProcessor processor(*eng, frames);
-  firmware::LoopConfig lcfg;
-  lcfg.period_us = period_us;
-  firmware::Loop loop(clock, source, sink, leds, watchdog, processor, lcfg);
-  loop.run(frames + 1);
-
-  // Score: outputs in processing order, matched to the input frames by frame number.
-  std::vector<core::MarkerFrame> outs(sink.frames().begin(), sink.frames().end());
+  // The box's path: replay source -> firmware::Loop (virtual clock) -> firmware::EngineProcessor
+  // -> recording sink (engine/loop_run.hpp); per output, which input point each marker took.
+  std::vector<core::MarkerFrame> outs;
   std::vector<std::vector<int>> pts;
   std::vector<std::size_t> fidx;
+  outs.reserve(frames);
   const std::size_t n = model.marker_count;
-  for (std::size_t k = 0; k < processor.numbers().size(); ++k) {
-    fidx.push_back(static_cast<std::size_t>(processor.numbers()[k] - 1));
-    pts.emplace_back(processor.points().begin() + static_cast<std::ptrdiff_t>(k * n),
-                     processor.points().begin() + static_cast<std::ptrdiff_t>((k + 1) * n));
-  }
-  outs.resize(std::min(outs.size(), fidx.size()));
-  fidx.resize(outs.size());
-  pts.resize(outs.size());
+  const engine::LoopRunResult run = engine::run_in_loop(
+      model, cfg, 0, input,
+      [&](const core::MarkerFrame& out, std::size_t f, const firmware::EngineProcessor& proc,
+          double /*step_us*/) {
+        std::vector<int> p(n);
+        for (std::size_t m = 0; m < n; ++m) {
+          p[m] = proc.engine().emitted_point(m);
+        }
+        outs.push_back(out);
+        pts.push_back(std::move(p));
+        fidx.push_back(f);
+      },
+      period_us);
   const engine::SimResult r = engine::score_outputs(truth, idx, model, input, outs, pts, fidx);
 
   std::printf(
@@ -132,9 +79,10 @@ int run_demo(double seconds, std::uint64_t seed, double learn_seconds) {
       n, truth.rate_hz, static_cast<unsigned long long>(seed), learn_seconds, model.clusters.size(),
       model.constraints.size(), frames);
   std::printf(
-      "pipeline: replay source -> firmware loop (virtual clock) -> core::engine::Engine\n\n");
+      "pipeline: replay source -> firmware loop (virtual clock) -> firmware::EngineProcessor "
+      "(core::engine::LaggedEngine, lag 0) -> recording sink\n\n");
   std::fputs(engine::summary_table(r).c_str(), stdout);
-  const firmware::LoopStats& st = loop.stats();
+  const firmware::LoopStats& st = run.loop;
   std::printf(
       "\nloop: cycles %llu, frames in %llu, processed %llu, missing (dropped) %llu, missed "
       "deadlines %llu\n",
@@ -142,9 +90,9 @@ int run_demo(double seconds, std::uint64_t seed, double learn_seconds) {
       static_cast<unsigned long long>(st.frames_processed),
       static_cast<unsigned long long>(st.frames_missing),
       static_cast<unsigned long long>(st.missed_deadlines));
-  std::printf("leds: %zu level changes, watchdog kicks %llu\n", leds.changes().size(),
-              static_cast<unsigned long long>(watchdog.kicks()));
-  return sink.frames().size() == frames - input.dropped_frames ? 0 : 1;
+  std::printf("leds: %zu level changes, watchdog kicks %llu\n", run.led_changes,
+              static_cast<unsigned long long>(run.watchdog_kicks));
+  return run.outputs == frames - input.dropped_frames ? 0 : 1;
 }
 
 }  // namespace

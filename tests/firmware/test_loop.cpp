@@ -1,9 +1,11 @@
 // The firmware loop in virtual time: frames per tick, backlog bound, gaps, input loss and
 // recovery, missed deadlines and resync, watchdog kicks, LEDs, and no allocation while running.
 #include <catch2/catch.hpp>
+#include <cmath>
 
 #include "alloc_counter.hpp"
 #include "core/source_id_labeler.hpp"
+#include "firmware/engine_processor.hpp"
 #include "firmware/loop.hpp"
 #include "hal/sim/recording_sink.hpp"
 #include "hal/sim/replay_source.hpp"
@@ -17,9 +19,10 @@ class Labeler final : public firmware::FrameProcessor {
       : clock_(c), cost_(cost_us) {
     (void)l_.configure(1);
   }
-  void process(const core::PointFrame& in, core::MarkerFrame& out) noexcept override {
+  bool process(const core::PointFrame& in, core::MarkerFrame& out) noexcept override {
     clock_.advance_us(cost_);
     l_.step(in, out);
+    return true;
   }
 
  private:
@@ -79,7 +82,36 @@ TEST_CASE("loop processes 0, 1 or several frames per tick, bounded, counting the
   CHECK(s.frames_dropped_backlog == 2);
   CHECK(s.missed_deadlines == 0);
   CHECK(rig.sink.frames().size() == 8);
+  CHECK(s.frames_published == 8);
   CHECK(rig.watchdog.kicks() == 4);
+}
+
+TEST_CASE("a processor with an output lag publishes only what it produced") {
+  // A stand-in for EngineProcessor with lag 2: nothing for the first two frames, then the
+  // frame two back (by number) for each input frame.
+  class Lagged final : public firmware::FrameProcessor {
+   public:
+    bool process(const core::PointFrame& in, core::MarkerFrame& out) noexcept override {
+      if (++seen_ <= 2) {
+        return false;
+      }
+      out.frame_number = in.frame_number - 2;
+      return true;
+    }
+
+   private:
+    int seen_ = 0;
+  };
+  Rig rig;
+  rig.load({{100, 1}, {5100, 2}, {10100, 3}, {15100, 4}, {20100, 5}});
+  Lagged lagged;
+  firmware::Loop loop(rig.clock, rig.source, rig.sink, rig.leds, rig.watchdog, lagged, {});
+  loop.run(5);
+  CHECK(loop.stats().frames_processed == 5);
+  CHECK(loop.stats().frames_published == 3);
+  REQUIRE(rig.sink.frames().size() == 3);
+  CHECK(rig.sink.frames()[0].frame_number == 1);
+  CHECK(rig.sink.frames()[2].frame_number == 3);
 }
 
 TEST_CASE("frame-number gaps and out-of-order frames are counted") {
@@ -168,4 +200,71 @@ TEST_CASE("no allocation while the loop runs 10000 cycles") {
   const auto allocs = alloc_counter::disarm();
   CHECK(allocs == 0);
   CHECK(loop.stats().frames_processed == 10000);
+}
+
+TEST_CASE("the engine processor in the loop: lag N publishes N frames fewer, no allocation") {
+  // Four markers on one rigid body moving on a circle; the model is built by hand.
+  static core::engine::MarkerModel model;
+  const char* names[] = {"A", "B", "C", "D"};
+  const core::Vec3f layout[] = {{-50, -30, 0}, {50, -30, 0}, {50, 30, 0}, {-50, 30, 10}};
+  for (const char* n : names) {
+    REQUIRE(model.add_marker(n) == core::Status::kOk);
+  }
+  const core::engine::MarkerIndex members[] = {0, 1, 2, 3};
+  REQUIRE(model.add_cluster(members, layout, 4) == core::Status::kOk);
+  for (core::engine::MarkerIndex a = 0; a < 4; ++a) {
+    for (core::engine::MarkerIndex b = static_cast<core::engine::MarkerIndex>(a + 1); b < 4; ++b) {
+      REQUIRE(model.add_constraint(a, b, (layout[a] - layout[b]).norm(), 0.5F) ==
+              core::Status::kOk);
+    }
+  }
+  model.noise_mm = 0.5F;
+  model.rate_hz = 200.0F;
+  model.extent_mm = 150.0F;
+  REQUIRE(model.validate() == core::Status::kOk);
+
+  constexpr int kLag = 5;
+  constexpr std::uint64_t kFrames = 10000;
+  static firmware::EngineProcessor engine;  // ~0.8 MB
+  core::engine::EngineConfig ec;
+  ec.rate_hz = 200.0F;
+  REQUIRE(engine.configure(model, ec, kLag) == core::Status::kOk);
+  Rig rig(0, kFrames + 50);
+  std::vector<hal::sim::ReplaySource::Timed> v;
+  v.reserve(kFrames);
+  for (std::uint64_t i = 0; i < kFrames; ++i) {
+    hal::sim::ReplaySource::Timed t;
+    t.deliver_at_us = 4000 + 5000 * i;
+    t.frame.frame_number = i + 1;
+    t.frame.stamp_us = 5000 * i;
+    const float a = 0.002F * static_cast<float>(i);
+    const core::Vec3f c(300.0F * std::cos(a), 300.0F * std::sin(a), 1000.0F);
+    for (std::uint32_t k = 0; k < 4; ++k) {
+      core::Point p;
+      p.pos_mm = c + layout[k];
+      p.source_id = k + 1;
+      (void)t.frame.points.push_back(p);
+    }
+    v.push_back(t);
+  }
+  rig.source.load(std::move(v));
+  firmware::Loop loop(rig.clock, rig.source, rig.sink, rig.leds, rig.watchdog, engine, {});
+  alloc_counter::arm();
+  loop.run(kFrames);
+  const auto allocs = alloc_counter::disarm();
+  CHECK(allocs == 0);
+  CHECK(loop.stats().frames_processed == kFrames);
+  CHECK(loop.stats().frames_published == kFrames - kLag);
+  REQUIRE(rig.sink.frames().size() == kFrames - kLag);
+  // N frames late: the last published frame is the one kLag frames before the last input.
+  CHECK(rig.sink.frames().back().frame_number == kFrames - kLag);
+  CHECK(rig.sink.frames().front().frame_number == 1);
+  // Identified and measured once running (the first frames may still be identifying).
+  const core::MarkerFrame& last = rig.sink.frames().back();
+  REQUIRE(last.markers.size() == 4);
+  std::size_t measured = 0;
+  for (const core::MarkerSample& m : last.markers) {
+    measured += m.state == core::MarkerState::kMeasured ? 1U : 0U;
+  }
+  CHECK(measured == 4);
 }

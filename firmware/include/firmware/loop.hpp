@@ -1,6 +1,7 @@
 // Loop: gaplessd's fixed-rate cycle. One thread; absolute deadlines (deadline += period); each
 // cycle gets its scheduled time, polls the source for up to max_frames_per_cycle frames (older
-// backlog is dropped and counted), runs the processor on each, publishes, drives the LEDs and
+// backlog is dropped and counted), runs the processor on each, publishes what it produced, drives
+// the LEDs and
 // kicks the watchdog. Measures everything, prints nothing. A missed deadline is counted and
 // the schedule resynchronised to the next period boundary, never caught up by bursting.
 // Callers: gaplessd's main (Linux HAL), the host simulator and loop tests (sim HAL).
@@ -19,14 +20,16 @@
 
 namespace firmware {
 
-/// What the loop runs on each frame: the engine, or a simpler labeler.
+/// What the loop runs on each frame: the engine (EngineProcessor), or a simpler labeler.
 class FrameProcessor {
  public:
   FrameProcessor() = default;
   FrameProcessor(const FrameProcessor&) = delete;
   FrameProcessor& operator=(const FrameProcessor&) = delete;
   virtual ~FrameProcessor() = default;
-  virtual void process(const core::PointFrame& in, core::MarkerFrame& out) noexcept = 0;
+  /// One input frame. Returns true when `out` holds a frame to publish; a processor with an
+  /// output lag returns false until its window is full (the loop then publishes nothing).
+  virtual bool process(const core::PointFrame& in, core::MarkerFrame& out) noexcept = 0;
 };
 
 class Loop;
@@ -57,6 +60,7 @@ struct LoopStats {
   std::uint64_t cycles = 0;
   std::uint64_t frames_in = 0;
   std::uint64_t frames_processed = 0;
+  std::uint64_t frames_published = 0;        // processor outputs handed to the sink (lag: N fewer)
   std::uint64_t frames_dropped_backlog = 0;  // beyond max_frames_per_cycle
   std::uint64_t frames_missing = 0;          // gaps in the frame numbers
   std::uint64_t frames_out_of_order = 0;

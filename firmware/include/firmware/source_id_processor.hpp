@@ -1,6 +1,6 @@
-// SourceIdProcessor: the FrameProcessor gaplessd runs until the model-based engine is wired in:
-// core::SourceIdLabeler (trust the capture system's ids). This is the seam to swap: main builds
-// one FrameProcessor in make_processor() (firmware/main.cpp) and hands it to the loop.
+// SourceIdProcessor: the FrameProcessor gaplessd runs when its config names no model:
+// core::SourceIdLabeler (trust the capture system's ids; slot k = the k-th source id seen). With
+// a model, main builds an EngineProcessor instead (make_processor() in firmware/main.cpp).
 // Callers: gaplessd's main, daemon tests. Cost: the labeler's, O(points x markers), no heap.
 #pragma once
 
@@ -17,8 +17,9 @@ class SourceIdProcessor final : public FrameProcessor {
   [[nodiscard]] core::Status configure(std::size_t marker_count) noexcept {
     return labeler_.configure(marker_count);
   }
-  void process(const core::PointFrame& in, core::MarkerFrame& out) noexcept override {
+  bool process(const core::PointFrame& in, core::MarkerFrame& out) noexcept override {
     labeler_.step(in, out);
+    return true;
   }
 
  private:

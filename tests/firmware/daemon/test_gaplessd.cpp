@@ -130,6 +130,49 @@ TEST_CASE("gaplessd --check-config rejects a bad config naming each field, exit 
   CHECK(none.code == 2);
 }
 
+TEST_CASE("gaplessd reads the model named in the config at start; a bad one names file and line") {
+  const std::string dir = temp_dir();
+  const std::string cfg = dir + "/gaplessd.toml";
+  const std::string model = dir + "/model.toml";
+  std::ofstream(cfg) << "rate_hz = 200\nlag_frames = 3\nmodel = \"" << model << "\"\n"
+                     << "[input.udp]\nbind = \"127.0.0.1\"\nport = " << free_port()
+                     << "\nallow = [\"127.0.0.1\"]\n[output.udp]\nhost = \"127.0.0.1\"\nport = "
+                     << free_port() << "\n[realtime]\nmlock = false\n";
+  const std::string good =
+      "format = \"gapless-model\"\nversion = 1\nnoise_mm = 0.5\nmarkers = [\"A\", \"B\", "
+      "\"C\"]\n\n[[constraint]]\na = \"A\"\nb = \"B\"\nmean_mm = 100.0\nstd_mm = 1.0\n";
+  std::ofstream(model) << good;
+  const Run ok = run("--config " + cfg + " --check-config");
+  INFO(ok.out);
+  CHECK(ok.code == 0);
+
+  // Line 3: noise_mm is not a number.
+  std::ofstream(model) << "format = \"gapless-model\"\nversion = 1\nnoise_mm = \"small\"\n"
+                       << "markers = [\"A\", \"B\"]\n";
+  const Run bad = run("--config " + cfg + " --check-config");
+  INFO(bad.out);
+  CHECK(bad.code == 1);
+  CHECK(bad.out.find(cfg + ": model: " + model + ":3: field 'noise_mm' must be a number") !=
+        std::string::npos);
+  // The daemon itself refuses to start with it (before any socket is opened).
+  const Run start = run("--config " + cfg);
+  INFO(start.out);
+  CHECK(start.code == 1);
+  CHECK(start.out.find(model + ":3:") != std::string::npos);
+
+  // A constraint naming an unknown marker: the line of the field.
+  std::ofstream(model) << "format = \"gapless-model\"\nversion = 1\nnoise_mm = 0.5\n"
+                       << "markers = [\"A\", \"B\"]\n[[constraint]]\na = \"A\"\nb = \"Z\"\n"
+                       << "mean_mm = 10.0\nstd_mm = 1.0\n";
+  const Run unknown = run("--config " + cfg + " --check-config");
+  INFO(unknown.out);
+  CHECK(unknown.code == 1);
+  CHECK(unknown.out.find(model + ":7: field 'b': unknown marker 'Z'") != std::string::npos);
+  std::remove(model.c_str());
+  std::remove(cfg.c_str());
+  ::rmdir(dir.c_str());
+}
+
 TEST_CASE("gaplessd runs on loopback: frames in, markers, names and stats out, clean SIGTERM") {
   const std::string dir = temp_dir();
   const std::string cfg_path = dir + "/gaplessd.toml";
