@@ -1,9 +1,13 @@
-// `gapless send IN --to udp://HOST:PORT | serial:DEVICE[@BAUD] [--rate HZ] [--loop]`: streams a
-// recording in real time as a camera system would: one points frame of the own wire protocol
-// (docs/protocol.md) per recording frame, points = the frame's visible samples, source id =
-// column index + 1, paced by absolute deadlines (clock_nanosleep TIMER_ABSTIME), frame numbers
-// counting up from 1 (also across --loop repetitions). UDP: one datagram per frame; serial: the
-// message COBS-encoded between 0x00 delimiters. Host tool: may allocate; errors are one line.
+// `gapless send IN --to udp://HOST:PORT | serial:DEVICE[@BAUD] [--rate HZ] [--loop]
+// [--faults PROFILE] [--seed S]`: streams a recording in real time as a camera system would: one
+// points frame of the own wire protocol (docs/protocol.md) per recording frame, points = the
+// frame's visible samples, source id = column index + 1, paced by absolute deadlines
+// (clock_nanosleep TIMER_ABSTIME), frame numbers counting up from 1 (also across --loop
+// repetitions). With --faults the simulator's fault injection (docs/SIM.md: occlusions, new and
+// anonymous ids, ghosts, swaps, extra noise, dropped frames) is applied first, as in `gapless
+// sim`: a dropped frame is never sent (a gap in the frame numbers), points are shuffled.
+// UDP: one datagram per frame; serial: the message COBS-encoded between 0x00 delimiters.
+// Host tool: may allocate; errors are one line.
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netdb.h>
@@ -26,6 +30,7 @@
 #include "core/protocol/cobs.hpp"
 #include "core/protocol/wire.hpp"
 #include "host_sim/commands.hpp"
+#include "host_sim/engine/sim.hpp"
 #include "host_sim/error.hpp"
 #include "host_sim/io/recording_io.hpp"
 #include "host_sim/recording.hpp"
@@ -211,7 +216,39 @@ struct SendOptions {
   double rate_hz = 0.0;
   bool loop = false;
   std::size_t frames = 0;
+  std::string faults;  // fault profile (TOML); empty = the recording as it is
+  std::uint64_t seed = 1;
 };
+
+/// The frames to stream: the recording's visible samples (source id = column + 1, residuals
+/// kept), or, with a fault profile, the simulator's injected input.
+engine::SimInput frames_to_send(const Recording& r, const SendOptions& o) {
+  if (!o.faults.empty()) {
+    const engine::FaultProfile profile = engine::read_fault_profile(o.faults);
+    std::vector<int> columns(r.marker_count());
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      columns[c] = static_cast<int>(c);
+    }
+    return engine::inject_faults(r, columns, profile, o.seed);
+  }
+  engine::SimInput in;
+  in.frames.resize(r.frame_count());
+  for (std::size_t f = 0; f < r.frame_count(); ++f) {
+    engine::SimFrame& sf = in.frames[f];
+    for (std::size_t m = 0; m < r.marker_count(); ++m) {
+      if (!r.has(f, m)) {
+        continue;
+      }
+      core::Point p;
+      p.pos_mm = r.pos(f, m);
+      p.source_id = static_cast<std::uint32_t>(m + 1);
+      const float res = r.residual_mm.empty() ? -1.0F : r.residual_mm[r.index(f, m)];
+      p.residual_mm = res >= 0.0F ? res : -1.0F;
+      sf.points.push_back(p);
+    }
+  }
+  return in;
+}
 
 int run_send(const SendOptions& o) {
   const Recording r = io::read_recording(o.in);
@@ -229,7 +266,9 @@ int run_send(const SendOptions& o) {
   std::uint64_t sent = 0;
   std::uint64_t failures = 0;
   std::uint64_t truncated_frames = 0;
+  std::uint64_t dropped = 0;
   std::uint64_t late_max_ns = 0;
+  const engine::SimInput input = frames_to_send(r, o);
   const std::uint64_t start_ns = mono_ns() + 1'000'000;  // first frame 1 ms from now
   for (std::uint64_t k = 0;; ++k) {
     if (o.frames > 0 && k >= o.frames) {
@@ -239,19 +278,16 @@ int run_send(const SendOptions& o) {
     if (!o.loop && k >= r.frame_count()) {
       break;
     }
+    const engine::SimFrame& sf = input.frames[f];
+    if (sf.dropped) {
+      ++dropped;  // never delivered: the receiver sees a gap in the frame numbers
+      continue;
+    }
     pf.frame_number = k + 1;
     pf.stamp_us = (k * period_ns) / 1000U;
     pf.points.clear();
     bool truncated = false;
-    for (std::size_t m = 0; m < r.marker_count(); ++m) {
-      if (!r.has(f, m)) {
-        continue;
-      }
-      core::Point p;
-      p.pos_mm = r.pos(f, m);
-      p.source_id = static_cast<std::uint32_t>(m + 1);
-      const float res = r.residual_mm.empty() ? -1.0F : r.residual_mm[r.index(f, m)];
-      p.residual_mm = res >= 0.0F ? res : -1.0F;
+    for (const core::Point& p : sf.points) {
       if (pf.points.push_back(p) != core::Status::kOk) {
         truncated = true;  // more than kMaxPoints visible
       }
@@ -277,6 +313,14 @@ int run_send(const SendOptions& o) {
                static_cast<unsigned long long>(failures), core::kMaxPoints,
                static_cast<unsigned long long>(truncated_frames),
                static_cast<double>(late_max_ns) / 1e6);
+  if (!o.faults.empty()) {
+    std::fprintf(stderr,
+                 "gapless send: faults from %s, seed %llu: %llu frames dropped (not sent), %zu "
+                 "occlusions, %zu ghost points, %zu swaps, %zu anonymous segments (per pass)\n",
+                 o.faults.c_str(), static_cast<unsigned long long>(o.seed),
+                 static_cast<unsigned long long>(dropped), input.occlusions, input.ghost_points,
+                 input.swaps_injected, input.anonymous_segments);
+  }
   return failures == 0 ? 0 : 1;
 }
 
@@ -295,6 +339,10 @@ void add_send_command(CLI::App& app, int& exit_code) {
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--loop", o->loop, "Start again at the end (frame numbers keep counting)");
   cmd->add_option("--frames", o->frames, "Stop after this many frames (0 = the recording once)");
+  cmd->add_option("--faults", o->faults,
+                  "Inject the simulator's faults first (fault profile TOML, docs/SIM.md)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--seed", o->seed, "Random seed of the fault injection");
   cmd->callback([&exit_code, o] { exit_code = run_send(*o); });
 }
 
