@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   host_sim::add_convert_command(app, exit_code);
   host_sim::add_filter_command(app, exit_code);
   host_sim::add_fill_command(app, exit_code);
+  host_sim::add_probe_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -16,5 +16,6 @@ void add_info_command(CLI::App& app, int& exit_code);
 void add_convert_command(CLI::App& app, int& exit_code);
 void add_filter_command(CLI::App& app, int& exit_code);
 void add_fill_command(CLI::App& app, int& exit_code);
+void add_probe_command(CLI::App& app, int& exit_code);
 
 }  // namespace host_sim
