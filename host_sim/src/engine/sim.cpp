@@ -13,6 +13,7 @@
 
 #include "core/dsp/predict.hpp"
 #include "core/engine/lagged_engine.hpp"
+#include "host_sim/engine/loop_run.hpp"
 #include "host_sim/engine/model_io.hpp"
 #include "host_sim/error.hpp"
 #include "host_sim/io/recording_io.hpp"
@@ -353,30 +354,10 @@ SimResult score_outputs(const Recording& truth, const std::vector<int>& model_in
   return r;
 }
 
-namespace {
-
-void fill_point_frame(const SimFrame& sf, core::PointFrame& pf) {
-  pf.frame_number = sf.frame_number;
-  pf.stamp_us = sf.stamp_us;
-  pf.points.clear();
-  for (const core::Point& p : sf.points) {
-    if (pf.points.push_back(p) != core::Status::kOk) {
-      break;
-    }
-  }
-}
-
-}  // namespace
-
 SimResult run_sim(const Recording& truth, const std::vector<int>& model_index,
                   const core::engine::MarkerModel& model, const SimInput& input,
                   const SimOptions& options) {
   const std::size_t markers = model.marker_count;
-  auto eng = std::make_unique<core::engine::LaggedEngine>();
-  if (eng->configure(model, options.engine, 0) != core::Status::kOk) {
-    throw Error("sim: the engine rejected the model or configuration");
-  }
-  auto pf = std::make_unique<core::PointFrame>();
   std::vector<core::MarkerFrame> outs;
   std::vector<std::vector<int>> pts;
   std::vector<std::size_t> idx;
@@ -385,22 +366,16 @@ SimResult run_sim(const Recording& truth, const std::vector<int>& model_index,
   std::size_t pr = 0;
   std::size_t pc = 0;
   std::size_t po = 0;
-  for (std::size_t f = 0; f < input.frames.size(); ++f) {
-    const SimFrame& sf = input.frames[f];
-    if (sf.dropped) {
-      continue;
-    }
-    fill_point_frame(sf, *pf);
-    core::MarkerFrame out;
-    const auto t0 = std::chrono::steady_clock::now();
-    (void)eng->step(*pf, out);
-    const auto t1 = std::chrono::steady_clock::now();
-    step_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+  // The engine runs inside the firmware loop over the simulated HAL, as on the box
+  // (loop_run.hpp); each output arrives here while its introspection is valid.
+  auto on_output = [&](const core::MarkerFrame& out, std::size_t f,
+                       const firmware::EngineProcessor& proc, double us) {
+    step_us.push_back(us);
     std::vector<int> p(markers);
     for (std::size_t m = 0; m < markers; ++m) {
-      p[m] = eng->emitted_point(m);
+      p[m] = proc.engine().emitted_point(m);
       if (out.markers[m].state == core::MarkerState::kPredicted) {
-        switch (eng->engine().prediction_source(m)) {
+        switch (proc.engine().engine().prediction_source(m)) {
           case core::engine::PredictionSource::kRigid:
             ++pr;
             break;
@@ -416,7 +391,8 @@ SimResult run_sim(const Recording& truth, const std::vector<int>& model_index,
     outs.push_back(out);
     pts.push_back(std::move(p));
     idx.push_back(f);
-  }
+  };
+  (void)run_in_loop(model, options.engine, 0, input, on_output);
   SimResult r = score_outputs(truth, model_index, model, input, outs, pts, idx);
   r.pred_rigid = pr;
   r.pred_constraints = pc;
@@ -433,38 +409,20 @@ SimResult run_sim(const Recording& truth, const std::vector<int>& model_index,
     r.step_max_us = c.back();
   }
   if (options.lag_frames > 0) {
-    auto lag = std::make_unique<core::engine::LaggedEngine>();
-    if (lag->configure(model, options.engine, options.lag_frames) != core::Status::kOk) {
-      throw Error("sim: lag must be 0.." + std::to_string(core::engine::kMaxLagFrames));
-    }
     std::vector<core::MarkerFrame> louts;
     std::vector<std::vector<int>> lpts;
     std::vector<std::size_t> lidx;
-    std::vector<std::size_t> fed;
-    auto take = [&](const core::MarkerFrame& out) {
+    auto take = [&](const core::MarkerFrame& out, std::size_t f,
+                    const firmware::EngineProcessor& proc, double /*us*/) {
       std::vector<int> p(markers);
       for (std::size_t m = 0; m < markers; ++m) {
-        p[m] = lag->emitted_point(m);
+        p[m] = proc.engine().emitted_point(m);
       }
       louts.push_back(out);
       lpts.push_back(std::move(p));
-      lidx.push_back(fed[lidx.size()]);
+      lidx.push_back(f);
     };
-    for (std::size_t f = 0; f < input.frames.size(); ++f) {
-      if (input.frames[f].dropped) {
-        continue;
-      }
-      fill_point_frame(input.frames[f], *pf);
-      fed.push_back(f);
-      core::MarkerFrame out;
-      if (lag->step(*pf, out)) {
-        take(out);
-      }
-    }
-    core::MarkerFrame out;
-    while (lag->flush(out)) {
-      take(out);
-    }
+    (void)run_in_loop(model, options.engine, options.lag_frames, input, take);
     const SimResult lr = score_outputs(truth, model_index, model, input, louts, lpts, lidx);
     for (std::size_t b = 0; b < r.buckets.size(); ++b) {
       r.buckets[b].n_lag = lr.buckets[b].n;
