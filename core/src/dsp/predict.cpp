@@ -48,7 +48,8 @@ Status AverageVelocityPredictor::freeze(RtsScratch scratch) noexcept {
   const int used_frames = params_.smooth
                               ? (count_ < params_.smooth_frames ? count_ : params_.smooth_frames)
                               : (count_ < params_.n_diffs + 1 ? count_ : params_.n_diffs + 1);
-  std::array<Vec3f, kMaxPredictorHistory> seq{};
+  std::array<Vec3f, kMaxPredictorHistory> seq;
+  seq.fill(Vec3f::Zero());  // Eigen leaves Vec3f uninitialised; GCC -O3 warns otherwise
   for (int i = 0; i < used_frames; ++i) {
     seq[static_cast<std::size_t>(i)] = history(used_frames - 1 - i);
   }
