@@ -5,12 +5,16 @@
 // (steady_clock around step() only; building the frame is not timed) and reports per step:
 // mean_us, p50_us, p99_us, max_us (counters), the mean input points per frame (points), the
 // share of output samples that are measured (measured_share: the engine did follow the scene)
-// and identification-from-scratch runs per frame (scratch_share). The benchmark's own
-// time column is the mean (manual time). Frames continue the scene's motion, never repeat.
-// Not a test: nothing is asserted. Results: docs/ENGINE_COST.md (scripts/measure-engine-cost).
-// Usage: bench_engine [google benchmark flags]; GAPLESS_BENCH_FRAMES=N overrides the timed frames
-// of the typical cases (default 10000; adversarial cases use a fifth of it).
+// identification-from-scratch runs per frame (scratch_share), and the time of the very first
+// step after configure (first_us: nothing tracked yet; part of the untimed warm-up); and the
+// thread's CPU time per step (cpu_mean_us, cpu_p99_us: without the time spent preempted). The
+// benchmark's own time column is the mean (manual time). Frames continue the scene's motion, never
+// repeat. Not a test: nothing is asserted. Results: docs/ENGINE_COST.md
+// (scripts/measure-engine-cost). Usage: bench_engine [google benchmark flags];
+// GAPLESS_BENCH_FRAMES=N overrides the timed frames of the typical cases (default 10000;
+// adversarial cases use a fifth of it).
 #include <benchmark/benchmark.h>
+#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -25,6 +29,14 @@
 namespace {
 
 using bench_engine::Case;
+
+/// CPU time of this thread: unlike the wall time it does not count time the step spent
+/// preempted by other processes (this machine is shared).
+std::int64_t thread_cpu_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
+}
 
 std::size_t timed_frames(const Case& c) {
   std::size_t n = 10000;
@@ -45,26 +57,37 @@ void run_case(benchmark::State& state, const Case& c) {
   auto in = std::make_unique<core::PointFrame>();
   auto out = std::make_unique<core::MarkerFrame>();
   std::uint64_t f = 0;
+  double first_us = 0.0;  // the first step: nothing tracked yet, identification from scratch
   for (; f < bench_engine::kWarmupFrames; ++f) {
     scene.frame(f, *in);
+    const auto t0 = std::chrono::steady_clock::now();
     engine->step(*in, *out);
+    if (f == 0) {
+      first_us =
+          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    }
   }
   const std::uint64_t scratch_before = engine->scratch_runs();
   std::vector<double> times_us;
+  std::vector<double> cpu_us;
   times_us.reserve(static_cast<std::size_t>(state.max_iterations));
+  cpu_us.reserve(static_cast<std::size_t>(state.max_iterations));
   double points = 0.0;
   double measured = 0.0;
   for (auto _ : state) {
     scene.frame(f++, *in);
     points += static_cast<double>(in->points.size());
+    const std::int64_t c0 = thread_cpu_ns();
     const auto t0 = std::chrono::steady_clock::now();
     engine->step(*in, *out);
     const auto t1 = std::chrono::steady_clock::now();
+    const std::int64_t c1 = thread_cpu_ns();
     benchmark::DoNotOptimize(out->markers.size());
     benchmark::ClobberMemory();
     const double s = std::chrono::duration<double>(t1 - t0).count();
     state.SetIterationTime(s);
     times_us.push_back(s * 1e6);
+    cpu_us.push_back(static_cast<double>(c1 - c0) * 1e-3);
     for (const core::MarkerSample& m : out->markers) {
       measured += m.state == core::MarkerState::kMeasured ? 1.0 : 0.0;
     }
@@ -78,14 +101,23 @@ void run_case(benchmark::State& state, const Case& c) {
     sum += t;
   }
   std::sort(times_us.begin(), times_us.end());
-  const auto at = [&](double q) {
+  std::sort(cpu_us.begin(), cpu_us.end());
+  const auto quantile = [&](const std::vector<double>& v, double q) {
     const auto i = static_cast<std::size_t>(q * (n - 1.0) + 0.5);
-    return times_us[std::min(i, times_us.size() - 1)];
+    return v[std::min(i, v.size() - 1)];
   };
+  const auto at = [&](double q) { return quantile(times_us, q); };
+  double cpu_sum = 0.0;
+  for (double t : cpu_us) {
+    cpu_sum += t;
+  }
+  state.counters["cpu_mean_us"] = cpu_sum / n;
+  state.counters["cpu_p99_us"] = quantile(cpu_us, 0.99);
   state.counters["mean_us"] = sum / n;
   state.counters["p50_us"] = at(0.50);
   state.counters["p99_us"] = at(0.99);
   state.counters["max_us"] = times_us.back();
+  state.counters["first_us"] = first_us;
   state.counters["points"] = points / n;
   state.counters["measured_share"] = measured / (n * static_cast<double>(c.markers));
   state.counters["scratch_share"] =
