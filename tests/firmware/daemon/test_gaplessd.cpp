@@ -208,9 +208,34 @@ TEST_CASE("gaplessd runs on loopback: frames in, markers, names and stats out, c
           0);
   unsetenv("NOTIFY_SOCKET");
   unsetenv("WATCHDOG_USEC");
+  // A failed REQUIRE must not leave the daemon running.
+  struct Reaper {
+    pid_t pid;
+    bool reaped = false;
+    ~Reaper() {
+      if (!reaped) {
+        ::kill(pid, SIGKILL);
+        (void)::waitpid(pid, nullptr, 0);
+      }
+    }
+  } reaper{pid};
 
   // READY=1 tells us the daemon is set up and its socket is bound.
   std::vector<std::string> notes;
+  // The daemon's sd_notify blocks once the socket holds net.unix.max_dgram_qlen (10) unread
+  // datagrams, as it would with a stalled systemd; it sends about 15 a second, so the test reads
+  // them all the time, not only at the end (it used to hang the daemon's stats thread, mostly
+  // when slow under qemu).
+  const auto drain_notes = [&] {
+    for (;;) {
+      char buf[256];
+      const ssize_t n = ::recv(nfd, buf, sizeof buf, MSG_DONTWAIT);
+      if (n <= 0) {
+        break;
+      }
+      notes.emplace_back(buf, static_cast<std::size_t>(n));
+    }
+  };
   bool ready = false;
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   while (!ready && std::chrono::steady_clock::now() < give_up) {
@@ -242,6 +267,7 @@ TEST_CASE("gaplessd runs on loopback: frames in, markers, names and stats out, c
     REQUIRE(core::protocol::encode_points(f, b.data(), b.size(), len) == core::Status::kOk);
     b.resize(len);
     tx.send_to(b, in_port);
+    drain_notes();
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   std::vector<core::MarkerFrame> frames;
@@ -251,6 +277,7 @@ TEST_CASE("gaplessd runs on loopback: frames in, markers, names and stats out, c
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   while ((frames.size() < 100 || !got_names || !got_stats || stats.frames_processed < 100) &&
          std::chrono::steady_clock::now() < until) {
+    drain_notes();
     const auto b = rx.recv(200);
     core::protocol::Header h;
     if (b.empty() || core::protocol::check_message(b.data(), b.size(), h) != core::Status::kOk) {
@@ -274,15 +301,19 @@ TEST_CASE("gaplessd runs on loopback: frames in, markers, names and stats out, c
   }
   ::kill(pid, SIGTERM);
   int status = 0;
-  REQUIRE(::waitpid(pid, &status, 0) == pid);
-  for (;;) {  // the rest of the notifications
-    char buf[256];
-    const ssize_t n = ::recv(nfd, buf, sizeof buf, MSG_DONTWAIT);
-    if (n <= 0) {
-      break;
-    }
-    notes.emplace_back(buf, static_cast<std::size_t>(n));
+  pid_t waited = 0;
+  const auto exit_by = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while ((waited = ::waitpid(pid, &status, WNOHANG)) == 0 &&
+         std::chrono::steady_clock::now() < exit_by) {
+    drain_notes();  // shutdown still notifies
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
+  {
+    INFO("the daemon exits within 20 s of SIGTERM");
+    REQUIRE(waited == pid);
+  }
+  reaper.reaped = true;
+  drain_notes();  // the rest of the notifications
   ::close(nfd);
   std::ifstream lf(log_path);
   std::stringstream log;
