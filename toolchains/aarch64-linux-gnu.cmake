@@ -25,4 +25,17 @@ set(CMAKE_LIBRARY_ARCHITECTURE aarch64-linux-gnu)
 # Debian's multiarch pkg-config wrapper answers with the arm64 .pc files.
 set(PKG_CONFIG_EXECUTABLE /usr/bin/aarch64-linux-gnu-pkg-config CACHE FILEPATH "arm64 pkg-config")
 
-set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64-static -L /usr/aarch64-linux-gnu)
+# Tests run under qemu-user on the host's Debian arm64 multiarch runtime (libc6:arm64 and
+# libstdc++6:arm64, scripts/install-deps --cross): the loader /lib/ld-linux-aarch64.so.1 and
+# libc.so.6 then come from one glibc build, as on the Pi. Not -L /usr/aarch64-linux-gnu: that
+# prefix supplies only the loader (libc6-arm64-cross 2.36-8cross1) while qemu falls back to host
+# paths and the host's /etc/ld.so.cache for the libraries, so libc.so.6 came from libc6:arm64
+# (2.36-9+deb12uN). ld.so and libc.so.6 of different builds disagree on the private layout of
+# _rtld_global (4512 vs 4520 bytes) and the first pthread_create looped forever walking
+# GL(dl_stack_cache) at the wrong offset: every test that starts a thread hung before the thread
+# existed. "-L /" also turns qemu's path prefixing off.
+set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64-static -L /)
+if(NOT EXISTS /lib/ld-linux-aarch64.so.1)
+  message(WARNING "/lib/ld-linux-aarch64.so.1 is missing: the arm64 tests cannot run under qemu "
+                  "(install libc6:arm64 and libstdc++6:arm64: scripts/install-deps --cross)")
+endif()

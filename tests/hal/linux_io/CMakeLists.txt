@@ -1,12 +1,9 @@
 # Linux I/O HAL: UDP on loopback, serial over a pty pair, the loop on the real HAL with a
 # malformed-input flood and the allocation harness, GPIO through a link-time fake of libgpiod,
 # sd_notify through a Unix datagram socket.
-gapless_add_test(test_linux_udp SOURCES test_udp.cpp LIBS hal_linux TIMEOUT 120
-  NO_EMULATOR "the reader thread of ReaderFrameSource never starts under qemu-user 7.2 (hang before any syscall; under investigation)")
-gapless_add_test(test_linux_serial SOURCES test_serial_pty.cpp LIBS hal_linux TIMEOUT 120
-  NO_EMULATOR "the reader thread of ReaderFrameSource never starts under qemu-user 7.2 (hang before any syscall; under investigation)")
-gapless_add_test(test_linux_io_loop SOURCES test_io_loop.cpp LIBS gaplessd_lib ALLOC TIMEOUT 300
-  NO_EMULATOR "the reader thread of ReaderFrameSource never starts under qemu-user 7.2 (hang before any syscall; under investigation)")
+gapless_add_test(test_linux_udp SOURCES test_udp.cpp LIBS hal_linux TIMEOUT 120)
+gapless_add_test(test_linux_serial SOURCES test_serial_pty.cpp LIBS hal_linux TIMEOUT 120)
+gapless_add_test(test_linux_io_loop SOURCES test_io_loop.cpp LIBS gaplessd_lib ALLOC TIMEOUT 300)
 gapless_add_test(test_linux_sd_notify SOURCES test_sd_notify.cpp LIBS hal_linux hal_sim)
 
 # The GPIO test compiles the real GpiodStatusOutput against libgpiod's header but links a fake of
