@@ -7,7 +7,8 @@
 // share of output samples that are measured (measured_share: the engine did follow the scene)
 // identification-from-scratch runs per frame (scratch_share), and the time of the very first
 // step after configure (first_us: nothing tracked yet; part of the untimed warm-up); and the
-// thread's CPU time per step (cpu_mean_us, cpu_p99_us: without the time spent preempted). The
+// thread's CPU time per step (cpu_mean_us, cpu_p99_us: without the time spent preempted;
+// cpu_clock_us is what the clock calls add to each such sample). The
 // benchmark's own time column is the mean (manual time). Frames continue the scene's motion, never
 // repeat. Not a test: nothing is asserted. Results: docs/ENGINE_COST.md
 // (scripts/measure-engine-cost). Usage: bench_engine [google benchmark flags];
@@ -67,6 +68,16 @@ void run_case(benchmark::State& state, const Case& c) {
           std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     }
   }
+  // What the clock calls themselves add to one CPU-time sample (median of empty samples).
+  std::vector<double> empty_us;
+  for (int i = 0; i < 501; ++i) {
+    const std::int64_t c0 = thread_cpu_ns();
+    benchmark::DoNotOptimize(std::chrono::steady_clock::now());
+    benchmark::DoNotOptimize(std::chrono::steady_clock::now());
+    empty_us.push_back(static_cast<double>(thread_cpu_ns() - c0) * 1e-3);
+  }
+  std::nth_element(empty_us.begin(), empty_us.begin() + 250, empty_us.end());
+  state.counters["cpu_clock_us"] = empty_us[250];
   const std::uint64_t scratch_before = engine->scratch_runs();
   std::vector<double> times_us;
   std::vector<double> cpu_us;
