@@ -1,7 +1,9 @@
 // `gapless probe-latency` against gaplessd on loopback: with the source-id labeler and with a
 // model learned from the probe's own scene (`--write-scene` -> `gapless model`). Checks that the
 // frames came back and the report's fields are consistent (counts > 0, p50 <= p99 <= max);
-// no latency value is asserted (shared, noisy machine).
+// no latency value is asserted (shared, noisy machine). The run is long and the probe waits 3 s
+// for late output so that a slow start (the engine's first identification, an emulator) still
+// leaves frames to score.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <signal.h>
@@ -109,7 +111,7 @@ std::string run_probe(const std::string& dir, const std::string& model_line) {
                                " probe-latency --to udp://127.0.0.1:" + std::to_string(in_port) +
                                " --from udp://127.0.0.1:" + std::to_string(out_port) +
                                " --bind 127.0.0.1:" + std::to_string(send_port) +
-                               " --markers 64 --seconds 2 --warmup 40 --json " + dir +
+                               " --markers 64 --seconds 4 --linger 3 --warmup 40 --json " + dir +
                                "/probe.json >" + dir + "/probe.out 2>&1");
   const int probe_rc = wait_exit(probe);
   ::kill(daemon, SIGTERM);
@@ -123,9 +125,9 @@ std::string run_probe(const std::string& dir, const std::string& model_line) {
 
 void check_report(const std::string& js) {
   INFO(js);
-  CHECK(field(js, "sent") == 400);
+  CHECK(field(js, "sent") == 800);
   CHECK(field(js, "matched") > 0);
-  CHECK(field(js, "matched") <= 400);
+  CHECK(field(js, "matched") <= 800);
   CHECK(field(js, "scored") > 0);
   CHECK(field(js, "duplicates") == 0);
   CHECK(field(js, "markers") == 64);
