@@ -47,6 +47,8 @@ constexpr std::size_t kMaxSwapChecks = 8;
 // A candidate identified by the distance structure must also lie within this many gates of
 // the hidden marker's prediction.
 constexpr float kCandidatePredGates = 2.0F;
+// Constraint tolerance below which a constraint counts for the mean-residual test (mm).
+constexpr float kTightTolMm = 20.0F;
 
 int popcount(std::uint32_t v) noexcept {
   int n = 0;
@@ -532,10 +534,14 @@ void Engine::assign(std::size_t m, int point, std::uint32_t /*sid*/) noexcept {
   fate_[static_cast<std::size_t>(point)] = PointFate::kAssigned;
 }
 
-float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked) const noexcept {
-  // Number of measured neighbours whose distance is outside the tolerance.
+float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked,
+                              float* mean_r2) const noexcept {
+  // Number of measured neighbours whose distance is outside the tolerance; optionally the
+  // mean squared normalised residual ((d - mean) / tol)^2 over them.
   float bad = 0.0F;
+  float r2 = 0.0F;
   int n = 0;
+  int tight = 0;
   for (const Neighbor& nb : adj_[m]) {
     const int p = tracks_[nb.other].point;
     if (p < 0) {
@@ -543,12 +549,22 @@ float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked) co
     }
     ++n;
     const float d = (pts_[static_cast<std::size_t>(p)] - pos).norm();
-    if (std::fabs(d - nb.mean_mm) > nb.tol_mm) {
+    const float e = (d - nb.mean_mm) / nb.tol_mm;
+    if (nb.tol_mm <= kTightTolMm) {
+      // Only constraints tighter than a reflection's offset can tell it from the marker;
+      // loose ones also drift together when a joint bends.
+      r2 += e * e;
+      ++tight;
+    }
+    if (std::fabs(e) > 1.0F) {
       bad += 1.0F;
     }
   }
   if (checked != nullptr) {
     *checked = n;
+  }
+  if (mean_r2 != nullptr) {
+    *mean_r2 = tight >= 2 ? r2 / static_cast<float>(tight) : 0.0F;
   }
   return bad;
 }
@@ -566,10 +582,15 @@ void Engine::check_consistency() noexcept {
       continue;
     }
     int checked = 0;
-    const float bad = constraint_score(m, pts_[static_cast<std::size_t>(t.point)], &checked);
+    float r2 = 0.0F;
+    const float bad = constraint_score(m, pts_[static_cast<std::size_t>(t.point)], &checked, &r2);
     const bool provisional =
         t.state != TrackState::kAvailable || t.since_acquired < config_.provisional_frames;
-    const bool drop = provisional ? bad >= 1.0F && 2.0F * bad >= static_cast<float>(checked)
+    // A provisional marker must also fit its constraints well on average: a reflection that
+    // follows the hidden marker at a few centimetres breaks few constraints but fits all of
+    // them worse than the marker itself.
+    const bool drop = provisional ? (bad >= 1.0F && 2.0F * bad >= static_cast<float>(checked)) ||
+                                        r2 > config_.provisional_max_r2
                                   : bad >= 2.0F && 2.0F * bad > static_cast<float>(checked);
     if (drop) {
       owner_[static_cast<std::size_t>(t.point)] = -1;
@@ -607,7 +628,11 @@ void Engine::repair_swaps() noexcept {
     return;
   }
   std::size_t checks = 0;
-  for (std::size_t a = 0; a < n && checks < kMaxSwapChecks; ++a) {
+  // The bounded number of checks starts at a different marker every frame, so that markers
+  // whose (loose) constraints are broken for a while cannot starve the others.
+  const std::size_t first = n > 0 ? static_cast<std::size_t>(frames_ % n) : 0;
+  for (std::size_t k = 0; k < n && checks < kMaxSwapChecks; ++k) {
+    const std::size_t a = (first + k) % n;
     Track& ta = tracks_[a];
     if (ta.point < 0) {
       continue;

@@ -79,10 +79,10 @@ TEST_CASE("sim on a 240 Hz kneel-to-prone capture with the default faults", "[si
       simulate("aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d",
                engine::FaultProfile{});
   const engine::SimResult& r = run.result;
-  // Target 99.9 %; measured 99.55 % (seed 1): the threshold guards what is reached.
-  CHECK(r.accuracy >= 0.995);
-  CHECK(r.ghost_leakage <= 0.001);  // target met
-  CHECK(r.long_swaps <= 1);         // target 0; one swap lasts (measured)
+  // Target 99.9 %; measured 99.88 % (seed 1): the threshold guards what is reached.
+  CHECK(r.accuracy >= 0.998);
+  CHECK(r.ghost_leakage <= 0.001);  // target met (0 of 607)
+  CHECK(r.long_swaps == 0);         // target met
   // Real-time fill with three or more cluster mates visible: target 5 mm up to 1 s.
   for (const char* label : {"100-200 ms", "200-500 ms", "0.5-1 s"}) {
     const engine::Bucket* b = bucket(r, label);
@@ -103,7 +103,7 @@ TEST_CASE("sim on a 250 Hz sprint and a 60 Hz walk with the default faults", "[s
                           "subject01_walk.trc"}) {
     INFO(rel);
     const engine::SimResult r = simulate(rel, engine::FaultProfile{}).result;
-    CHECK(r.accuracy >= 0.995);  // target 99.9 %; measured 99.70 % / 99.80 %
+    CHECK(r.accuracy >= 0.996);  // target 99.9 %; measured 99.73 % / 99.66 %
     CHECK(r.ghost_leakage <= 0.001);
     CHECK(r.long_swaps == 0);
     const engine::Bucket* b = bucket(r, "200-500 ms");

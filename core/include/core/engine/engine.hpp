@@ -87,7 +87,7 @@ struct EngineConfig {
   float gate_max_mm = 100.0F;
   /// Fastest marker motion expected (mm/s): the gate of a track too young to know its
   /// velocity, and how far a point that keeps the marker's source id may have moved.
-  float max_speed_mm_per_s = 10000.0F;
+  float max_speed_mm_per_s = 20000.0F;
   /// Acceleration assumed by the own-history error model: e(k) = 0.5 a (k dt)^2 (mm/s^2).
   float own_accel_mm_per_s2 = 8000.0F;
   /// Own-history predictions are given up after this many frames (0 = 2 s).
@@ -106,6 +106,10 @@ struct EngineConfig {
   /// A marker re-acquired less than this many frames ago is provisional: it is dropped again
   /// when its distance constraints break.
   int provisional_frames = 20;
+  /// ... or when the mean of ((d - mean) / tolerance)^2 over its tight (<= 20 mm) checked
+  /// constraints (two or more) exceeds
+  /// this (a marker's own point averages about 1/9 with the default 3-sigma tolerance).
+  float provisional_max_r2 = 0.5F;
   /// A point farther than this from every measured marker is a ghost (0 = from the model).
   float far_ghost_mm = 0.0F;
   /// Work budget of one identification search (distance checks).
@@ -209,7 +213,8 @@ class Engine {
   bool rigid_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
   bool constraint_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
   void repair_swaps() noexcept;
-  float constraint_score(std::size_t m, const Vec3f& pos, int* checked = nullptr) const noexcept;
+  float constraint_score(std::size_t m, const Vec3f& pos, int* checked = nullptr,
+                         float* mean_r2 = nullptr) const noexcept;
   void check_consistency() noexcept;
   void handle_leftovers() noexcept;
   void identify_candidates() noexcept;
