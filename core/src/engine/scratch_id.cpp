@@ -131,18 +131,113 @@ ScratchResult ScratchIdentifier::identify(const Vec3f* anchor_mm, const std::uin
     }
   }
   trail_size_ = 0;  // the anchors' narrowing is never undone
+  final_.fill(-1);
+  int labeled_total = 0;
+  float cost_total = 0.0F;
+  if (!allow_fresh) {
+    for (std::size_t m = 0; m < n_; ++m) {
+      in_comp_[m] = anchored_[m] != 0 ? 0 : 1;
+    }
+    search_component(budget_);
+    for (std::size_t m = 0; m < n_; ++m) {
+      final_[m] = best_[m];
+    }
+    labeled_total = std::max(best_labeled_, 0);
+    cost_total = best_cost_;
+  } else {
+    // One connected component of the constraint graph at a time: components share no
+    // constraint, so each is labeled on its own (jointly, the seeds of every component would
+    // multiply), and its labeling is then fixed like an anchor. Inside a component, a marker
+    // whose chain to the labeled ones is broken (an absent marker) may seed again.
+    std::array<std::uint8_t, kMaxMarkers> done{};
+    std::array<std::uint8_t, kMaxMarkers> queue{};
+    for (;;) {
+      int root = -1;
+      std::size_t most = 0;
+      int open_markers = 0;
+      for (std::size_t m = 0; m < n_; ++m) {
+        if (anchored_[m] != 0 || done[m] != 0) {
+          continue;
+        }
+        ++open_markers;
+        if (root < 0 || adj_[m].size() > most) {
+          most = adj_[m].size();
+          root = static_cast<int>(m);
+        }
+      }
+      if (root < 0 || work_ >= budget_) {
+        break;
+      }
+      in_comp_.fill(0);
+      std::size_t size = 0;
+      std::size_t head = 0;
+      queue[size++] = static_cast<std::uint8_t>(root);
+      in_comp_[static_cast<std::size_t>(root)] = 1;
+      while (head < size) {
+        const std::size_t m = queue[head++];
+        for (const Neighbor& nb : adj_[m]) {
+          if (in_comp_[nb.other] == 0 && anchored_[nb.other] == 0 && done[nb.other] == 0) {
+            in_comp_[nb.other] = 1;
+            queue[size++] = nb.other;
+          }
+        }
+      }
+      // The component's share of the budget, by size.
+      const std::uint32_t left = budget_ - work_;
+      const auto share = static_cast<std::uint32_t>(static_cast<std::uint64_t>(left) * size /
+                                                    static_cast<std::uint64_t>(open_markers));
+      search_component(work_ + std::max<std::uint32_t>(share, 1U));
+      int fixed = 0;
+      for (std::size_t k = 0; k < size; ++k) {
+        const std::size_t m = queue[k];
+        done[m] = 1;
+        if (best_[m] < 0) {
+          continue;
+        }
+        const auto p = static_cast<std::size_t>(best_[m]);
+        final_[m] = best_[m];
+        anchored_[m] = 1;
+        anchor_[m] = pts_[p];
+        used_[p / 64] |= std::uint64_t{1} << (p % 64);
+        ++fixed;
+      }
+      labeled_total += fixed;
+      cost_total += fixed > 0 ? best_cost_ : 0.0F;
+    }
+  }
+  res.labeled = labeled_total;
+  res.cost = cost_total;
+  res.work = work_;
+  res.budget_exhausted = work_ >= budget_;
+  for (std::size_t m = 0; m < n_; ++m) {
+    point_of_marker[m] = final_[m];
+  }
+  return res;
+}
+
+void ScratchIdentifier::search_component(std::uint32_t limit) noexcept {
   best_labeled_ = -1;
   best_cost_ = 0.0F;
-  {
-    int open_markers = 0;
-    for (std::size_t m = 0; m < n_; ++m) {
-      open_markers += anchored_[m] != 0 ? 0 : 1;
-    }
-    full_ = std::min(open_markers, static_cast<int>(npts_));
+  int members = 0;
+  for (std::size_t m = 0; m < n_; ++m) {
+    members += in_comp_[m];
+    cur_[m] = kUnknown;
   }
+  int free_points = 0;
+  for (std::size_t w = 0; w < kWords; ++w) {
+    std::uint64_t bits = ~used_[w];
+    if (w * 64 + 64 > npts_) {
+      bits &= npts_ > w * 64 ? (std::uint64_t{1} << (npts_ - w * 64)) - 1U : 0U;
+    }
+    free_points += popcount64(bits);
+  }
+  full_ = std::min(members, free_points);
   // Pass 1: one greedy descent (cheapest candidate, no alternatives) from every seed: cheap,
   // and on clean data it already finds the complete labeling. Pass 2: branch and bound with
   // the rest of the budget, bounded by what pass 1 found.
+  const std::uint32_t saved_budget = budget_;
+  budget_ = std::min(budget_, limit);
+  limit_ = budget_;
   greedy_ = true;
   max_branch_ = 1;
   dfs(0, 0.0F);
@@ -150,14 +245,7 @@ ScratchResult ScratchIdentifier::identify(const Vec3f* anchor_mm, const std::uin
   max_branch_ = kMaxBranch;
   limit_ = budget_;
   dfs(0, 0.0F);
-  res.labeled = std::max(best_labeled_, 0);
-  res.cost = best_cost_;
-  res.work = work_;
-  res.budget_exhausted = work_ >= budget_;
-  for (std::size_t m = 0; m < n_; ++m) {
-    point_of_marker[m] = best_[m];
-  }
-  return res;
+  budget_ = saved_budget;
 }
 
 void ScratchIdentifier::narrow(std::size_t n, const Neighbor& nb, const Vec3f& at) noexcept {
@@ -187,12 +275,13 @@ int ScratchIdentifier::available(std::size_t m) const noexcept {
 }
 
 int ScratchIdentifier::pick(bool* seed) noexcept {
-  // Most constrained open marker with a known neighbour; else a seed for a new component.
+  // Most constrained open marker of the component with a known neighbour; else (scratch) a
+  // seed: the component's first marker, or one whose chain to the labeled ones is broken.
   int best = -1;
   int best_avail = 0;
   int best_known = 0;
   for (std::size_t m = 0; m < n_; ++m) {
-    if (cur_[m] != kUnknown || anchored_[m] != 0 || nknown_[m] == 0) {
+    if (in_comp_[m] == 0 || cur_[m] != kUnknown || anchored_[m] != 0 || nknown_[m] == 0) {
       continue;
     }
     const int a = available(m);
@@ -206,10 +295,15 @@ int ScratchIdentifier::pick(bool* seed) noexcept {
   if (best >= 0 || !allow_fresh_) {
     return best;
   }
-  std::size_t most = 0;
+  // The best-connected open marker.
+  float most = 0.0F;
   for (std::size_t m = 0; m < n_; ++m) {
-    if (cur_[m] == kUnknown && anchored_[m] == 0 && adj_[m].size() > most) {
-      most = adj_[m].size();
+    if (in_comp_[m] == 0 || cur_[m] != kUnknown || anchored_[m] != 0) {
+      continue;
+    }
+    const auto sel = static_cast<float>(adj_[m].size());
+    if (best < 0 || sel > most) {
+      most = sel;
       best = static_cast<int>(m);
     }
   }
@@ -246,8 +340,8 @@ void ScratchIdentifier::dfs(int labeled, float cost) noexcept {
   // Bound: every open marker with a candidate left could still be labeled.
   int ub = labeled;
   for (std::size_t m = 0; m < n_; ++m) {
-    if (cur_[m] == kUnknown && anchored_[m] == 0 && (allow_fresh_ || nknown_[m] > 0) &&
-        available(m) > 0) {
+    if (in_comp_[m] != 0 && cur_[m] == kUnknown && anchored_[m] == 0 &&
+        (allow_fresh_ || nknown_[m] > 0) && available(m) > 0) {
       ++ub;
     }
   }

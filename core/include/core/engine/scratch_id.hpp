@@ -72,6 +72,7 @@ class ScratchIdentifier {
   void dfs(int labeled, float cost) noexcept;
   void try_value(std::size_t m, std::int16_t p, int labeled, float cost) noexcept;
   int pick(bool* seed) noexcept;
+  void search_component(std::uint32_t limit) noexcept;
   float residual(std::size_t m, std::size_t p) noexcept;
   bool rigid_ok(std::size_t marker, const Vec3f& pos) noexcept;
   void narrow(std::size_t n, const Neighbor& nb, const Vec3f& at) noexcept;
@@ -97,7 +98,9 @@ class ScratchIdentifier {
   bool allow_fresh_ = false;
   std::array<std::int16_t, kMaxMarkers> cur_{};
   std::array<std::int16_t, kMaxMarkers> best_{};
-  std::array<std::uint8_t, kMaxMarkers> nknown_{};  // known neighbours of each marker
+  std::array<std::int16_t, kMaxMarkers> final_{};
+  std::array<std::uint8_t, kMaxMarkers> in_comp_{};  // markers of the component searched
+  std::array<std::uint8_t, kMaxMarkers> nknown_{};   // known neighbours of each marker
   std::array<Bits, kMaxMarkers> dom_{};
   Bits used_{};
   std::array<TrailEntry, kTrail> trail_{};
