@@ -463,51 +463,109 @@ void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_p
     }
     return x;
   };
+  // Candidate points per marker from a sweep over the points sorted by x (only the slab
+  // [x - gate, x + gate] is examined), plus the point that keeps its source id (binary search
+  // over the points sorted by id): O((M + P) log P + edges) instead of O(M P).
+  for (std::size_t c = 0; c < ncols; ++c) {
+    xorder_[c] = static_cast<std::int16_t>(c);
+    sorder_[c] = static_cast<std::int16_t>(c);
+  }
+  const auto col_x = [this](std::int16_t c) {
+    return pts_[static_cast<std::size_t>(free_cols_[static_cast<std::size_t>(c)])].x();
+  };
+  const auto col_sid = [this](std::int16_t c) {
+    return sids_[static_cast<std::size_t>(free_cols_[static_cast<std::size_t>(c)])];
+  };
+  std::sort(xorder_.begin(), xorder_.begin() + static_cast<std::ptrdiff_t>(ncols),
+            [&](std::int16_t l, std::int16_t r) { return col_x(l) < col_x(r); });
+  std::sort(sorder_.begin(), sorder_.begin() + static_cast<std::ptrdiff_t>(ncols),
+            [&](std::int16_t l, std::int16_t r) { return col_sid(l) < col_sid(r); });
+  std::fill(dist_.begin(), dist_.begin() + static_cast<std::ptrdiff_t>(nrows * ncols), kNoEdge);
+  const auto add_edge = [&](std::size_t r, std::size_t c, float cost) {
+    dist_[r * ncols + c] = cost;
+    const std::size_t ra = find(r);
+    const std::size_t rb = find(nrows + c);
+    if (ra != rb) {
+      uf_[ra] = static_cast<std::int16_t>(rb);
+    }
+  };
   for (std::size_t r = 0; r < nrows; ++r) {
     const Track& t = tracks_[static_cast<std::size_t>(rows[r])];
     const float g = t.gate_mm;
-    for (std::size_t c = 0; c < ncols; ++c) {
+    const float g2 = g * g;
+    const float x0 = t.pred_mm.x() - g;
+    const float x1 = t.pred_mm.x() + g;
+    std::size_t k = static_cast<std::size_t>(
+        std::lower_bound(xorder_.begin(), xorder_.begin() + static_cast<std::ptrdiff_t>(ncols), x0,
+                         [&](std::int16_t c, float x) { return col_x(c) < x; }) -
+        xorder_.begin());
+    for (; k < ncols && col_x(xorder_[k]) <= x1; ++k) {
+      const auto c = static_cast<std::size_t>(xorder_[k]);
       const auto p = static_cast<std::size_t>(free_cols_[c]);
-      const float d = (pts_[p] - t.pred_mm).norm();
-      float cost = kNoEdge;
-      // A point that keeps the marker's source id may lie outside the gate (a sudden
-      // acceleration the prediction missed) as long as the motion is physically possible.
-      const bool same_id = sids_[p] != 0 && sids_[p] == t.source_id;
-      if (d < g || (same_id && d < sid_reach_mm_ * static_cast<float>(t.since_meas))) {
-        cost = std::min((d / g) * (d / g), 0.99F);
-        if (same_id) {
-          cost -= config_.source_id_bonus;
-        }
-        const std::size_t a = find(r);
-        const std::size_t b = find(nrows + c);
-        if (a != b) {
-          uf_[a] = static_cast<std::int16_t>(b);
-        }
+      const float d2 = (pts_[p] - t.pred_mm).squaredNorm();
+      if (d2 < g2) {
+        const bool same_id = sids_[p] != 0 && sids_[p] == t.source_id;
+        add_edge(r, c, d2 / g2 - (same_id ? config_.source_id_bonus : 0.0F));
       }
-      dist_[r * ncols + c] = cost;
     }
-  }
-  // Solve each component separately (most are a single marker and its point).
-  std::array<std::uint8_t, kMaxMarkers + kMaxPoints> done{};
-  for (std::size_t r0 = 0; r0 < nrows; ++r0) {
-    const std::size_t root = find(r0);
-    if (done[root] != 0) {
+    if (t.source_id == 0) {
       continue;
     }
-    done[root] = 1;
+    // A point that keeps the marker's source id may lie outside the gate (a sudden
+    // acceleration the prediction missed) as long as the motion is physically possible.
+    const auto it = std::lower_bound(
+        sorder_.begin(), sorder_.begin() + static_cast<std::ptrdiff_t>(ncols), t.source_id,
+        [&](std::int16_t c, std::uint32_t sid) { return col_sid(c) < sid; });
+    if (it == sorder_.begin() + static_cast<std::ptrdiff_t>(ncols) || col_sid(*it) != t.source_id) {
+      continue;
+    }
+    const auto c = static_cast<std::size_t>(*it);
+    if (dist_[r * ncols + c] < kNoEdge) {
+      continue;  // inside the gate: done above
+    }
+    const float d2 = (pts_[static_cast<std::size_t>(free_cols_[c])] - t.pred_mm).squaredNorm();
+    const float reach = sid_reach_mm_ * static_cast<float>(t.since_meas);
+    if (d2 < reach * reach) {
+      add_edge(r, c, 0.99F - config_.source_id_bonus);
+    }
+  }
+  // Components as linked lists of their rows and columns (one pass over the nodes), solved
+  // separately; most are one marker and its point, taken directly.
+  for (std::size_t k = 0; k < nodes; ++k) {
+    comp_head_row_[k] = -1;
+    comp_head_col_[k] = -1;
+  }
+  for (std::size_t r = nrows; r-- > 0;) {
+    const std::size_t root = find(r);
+    comp_next_[r] = comp_head_row_[root];
+    comp_head_row_[root] = static_cast<std::int16_t>(r);
+  }
+  for (std::size_t c = ncols; c-- > 0;) {
+    const std::size_t root = find(nrows + c);
+    comp_next_[nrows + c] = comp_head_col_[root];
+    comp_head_col_[root] = static_cast<std::int16_t>(c);
+  }
+  for (std::size_t root = 0; root < nodes; ++root) {
+    if (comp_head_row_[root] < 0 || comp_head_col_[root] < 0) {
+      continue;
+    }
     std::size_t cr = 0;
     std::size_t cc = 0;
-    for (std::size_t r = 0; r < nrows; ++r) {
-      if (find(r) == root) {
-        comp_rows_[cr++] = static_cast<std::int16_t>(r);
-      }
+    for (std::int16_t r = comp_head_row_[root]; r >= 0;
+         r = comp_next_[static_cast<std::size_t>(r)]) {
+      comp_rows_[cr++] = r;
     }
-    for (std::size_t c = 0; c < ncols; ++c) {
-      if (find(nrows + c) == root) {
-        comp_cols_[cc++] = static_cast<std::int16_t>(c);
-      }
+    for (std::int16_t c = comp_head_col_[root]; c >= 0;
+         c = comp_next_[nrows + static_cast<std::size_t>(c)]) {
+      comp_cols_[cc++] = c;
     }
-    if (cc == 0) {
+    if (cr == 1 && cc == 1) {
+      const auto r = static_cast<std::size_t>(comp_rows_[0]);
+      const auto c = static_cast<std::size_t>(comp_cols_[0]);
+      if (dist_[r * ncols + c] < 1.0F) {
+        assign(static_cast<std::size_t>(rows[r]), free_cols_[c],
+               sids_[static_cast<std::size_t>(free_cols_[c])]);
+      }
       continue;
     }
     for (std::size_t i = 0; i < cr; ++i) {
@@ -535,7 +593,7 @@ void Engine::assign(std::size_t m, int point, std::uint32_t /*sid*/) noexcept {
 }
 
 float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked,
-                              float* mean_r2) const noexcept {
+                               float* mean_r2) const noexcept {
   // Number of measured neighbours whose distance is outside the tolerance; optionally the
   // mean squared normalised residual ((d - mean) / tol)^2 over them.
   float bad = 0.0F;
@@ -686,9 +744,16 @@ void Engine::handle_leftovers() noexcept {
   int measured = tracked_count();
   const int missing = static_cast<int>(n) - measured;
   int alive = 0;
-  for (Candidate& c : cands_) {
+  // The candidates alive at the start of the frame (the ones a point can continue).
+  std::array<std::int16_t, kMaxPoints> live{};
+  std::size_t nlive = 0;
+  for (std::size_t k = 0; k < kMaxPoints; ++k) {
+    Candidate& c = cands_[k];
     c.point = -1;
-    alive += c.alive ? 1 : 0;
+    if (c.alive) {
+      ++alive;
+      live[nlive++] = static_cast<std::int16_t>(k);
+    }
   }
   // Match free points to the live candidates: same source id first, then nearest.
   for (std::size_t p = 0; p < npts_; ++p) {
@@ -701,14 +766,14 @@ void Engine::handle_leftovers() noexcept {
       continue;
     }
     if (measured > 0) {
-      float nearest = 1.0e30F;
-      for (std::size_t m = 0; m < n; ++m) {
-        if (tracks_[m].point >= 0) {
-          nearest = std::min(nearest,
-                             (pts_[static_cast<std::size_t>(tracks_[m].point)] - pts_[p]).norm());
-        }
+      bool near_any = false;
+      const float far2 = far_ghost_mm_ * far_ghost_mm_;
+      for (std::size_t m = 0; m < n && !near_any; ++m) {
+        near_any = tracks_[m].point >= 0 &&
+                   (pts_[static_cast<std::size_t>(tracks_[m].point)] - pts_[p]).squaredNorm() <=
+                       far2;
       }
-      if (nearest > far_ghost_mm_) {
+      if (!near_any) {
         owner_[p] = -2;  // far from every marker
         ++counters_.ghosts_rejected;
         continue;
@@ -716,7 +781,8 @@ void Engine::handle_leftovers() noexcept {
     }
     std::size_t best = kMaxPoints;
     float best_d = 0.5F * config_.gate_max_mm;
-    for (std::size_t k = 0; k < kMaxPoints; ++k) {
+    for (std::size_t i = 0; i < nlive; ++i) {
+      const auto k = static_cast<std::size_t>(live[i]);
       Candidate& c = cands_[k];
       if (!c.alive || c.point >= 0) {
         continue;
