@@ -15,7 +15,8 @@ Loop::Loop(hal::Clock& clock, hal::FrameSource& source, hal::FrameSink& sink,
 
 void Loop::run(std::uint64_t cycles) noexcept {
   std::uint64_t deadline = clock_.now_us() + config_.period_us;
-  for (std::uint64_t n = 0; (cycles == 0 || n < cycles) && !stop_; ++n) {
+  for (std::uint64_t n = 0; (cycles == 0 || n < cycles) && !stop_.load(std::memory_order_relaxed);
+       ++n) {
     (void)clock_.sleep_until(deadline);
     cycle(deadline);
     const std::uint64_t end = clock_.now_us();

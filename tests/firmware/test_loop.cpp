@@ -1,7 +1,10 @@
 // The firmware loop in virtual time: frames per tick, backlog bound, gaps, input loss and
 // recovery, missed deadlines and resync, watchdog kicks, LEDs, and no allocation while running.
+#include <signal.h>
+
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <csignal>
 
 #include "alloc_counter.hpp"
 #include "core/source_id_labeler.hpp"
@@ -267,4 +270,40 @@ TEST_CASE("the engine processor in the loop: lag N publishes N frames fewer, no 
     measured += m.state == core::MarkerState::kMeasured ? 1U : 0U;
   }
   CHECK(measured == 4);
+}
+
+namespace {
+firmware::Loop* g_signal_loop = nullptr;
+extern "C" void stop_from_signal(int /*sig*/) {
+  if (g_signal_loop != nullptr) {
+    g_signal_loop->request_stop();
+  }
+}
+// Raises SIGUSR1 from inside the loop thread's cycle, as a SIGTERM to gaplessd would interrupt it.
+class RaisingProcessor final : public firmware::FrameProcessor {
+ public:
+  bool process(const core::PointFrame& /*in*/, core::MarkerFrame& /*out*/) noexcept override {
+    (void)std::raise(SIGUSR1);
+    return false;
+  }
+};
+}  // namespace
+
+TEST_CASE("request_stop from a signal handler ends run() after the current cycle") {
+  Rig rig;
+  rig.load({{12000, 1}});  // arrives before the third deadline
+  RaisingProcessor proc;
+  firmware::Loop loop(rig.clock, rig.source, rig.sink, rig.leds, rig.watchdog, proc, {});
+  g_signal_loop = &loop;
+  struct sigaction sa {};
+  sa.sa_handler = stop_from_signal;
+  struct sigaction old {};
+  REQUIRE(::sigaction(SIGUSR1, &sa, &old) == 0);
+  loop.run(100000);
+  REQUIRE(::sigaction(SIGUSR1, &old, nullptr) == 0);
+  g_signal_loop = nullptr;
+  CHECK(loop.stats().cycles == 3);
+  CHECK(loop.stats().frames_processed == 1);
+  loop.run(5);  // the stop request stays set: nothing more runs
+  CHECK(loop.stats().cycles == 3);
 }

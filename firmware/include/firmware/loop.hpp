@@ -8,6 +8,7 @@
 // Cost: bounded by max_frames_per_cycle x processor cost; no heap after construction.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 
 #include "core/histogram.hpp"
@@ -84,7 +85,7 @@ class Loop {
   /// One cycle at its scheduled time (exposed for tests).
   void cycle(std::uint64_t scheduled_us) noexcept;
   /// Safe from another thread or a signal handler.
-  void request_stop() noexcept { stop_ = true; }
+  void request_stop() noexcept { stop_.store(true, std::memory_order_relaxed); }
   /// Configure phase; nullptr = none.
   void set_observer(CycleObserver* observer) noexcept { observer_ = observer; }
 
@@ -114,7 +115,10 @@ class Loop {
   bool fault_ever_ = false;
   bool have_frame_ = false;
   bool processed_this_cycle_ = false;
-  volatile bool stop_ = false;
+  // Written by request_stop() from a signal handler or another thread: only a lock-free atomic
+  // is async-signal-safe to store to (a volatile bool is neither atomic nor ordered).
+  std::atomic<bool> stop_{false};
+  static_assert(std::atomic<bool>::is_always_lock_free, "request_stop() runs in a signal handler");
 };
 
 }  // namespace firmware
