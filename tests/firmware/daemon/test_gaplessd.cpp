@@ -222,10 +222,9 @@ TEST_CASE("gaplessd runs on loopback: frames in, markers, names and stats out, c
 
   // READY=1 tells us the daemon is set up and its socket is bound.
   std::vector<std::string> notes;
-  // The daemon's sd_notify blocks once the socket holds net.unix.max_dgram_qlen (10) unread
-  // datagrams, as it would with a stalled systemd; it sends about 15 a second, so the test reads
-  // them all the time, not only at the end (it used to hang the daemon's stats thread, mostly
-  // when slow under qemu).
+  // The daemon drops notifications (never blocks) once the socket holds
+  // net.unix.max_dgram_qlen (10) unread datagrams, as with a stalled systemd; it sends about 15
+  // a second, so the test reads them all the time, not only at the end, to see them all.
   const auto drain_notes = [&] {
     for (;;) {
       char buf[256];
