@@ -34,6 +34,8 @@ const char* to_string(PredictionSource s) noexcept {
       return "constraints";
     case PredictionSource::kRigid:
       return "rigid";
+    case PredictionSource::kNeighbours:
+      return "neighbours";
   }
   return "unknown";
 }
@@ -49,6 +51,8 @@ constexpr std::size_t kMaxSwapChecks = 8;
 constexpr float kCandidatePredGates = 2.0F;
 // Constraint tolerance below which a constraint counts for the mean-residual test (mm).
 constexpr float kTightTolMm = 20.0F;
+// Growth of a neighbour fit's expected error with the time the marker has been hidden (mm/s).
+constexpr float kNeighbourDriftMmPerS = 100.0F;
 
 int popcount(std::uint32_t v) noexcept {
   int n = 0;
@@ -164,6 +168,7 @@ void Engine::reset() noexcept {
     t.gap_before = 0;
     t.had_output = false;
     t.snap_mask = 0;
+    t.nsnap_mask = 0;
     t.innov_ms_mm2 = 0.0F;
     t.since_acquired = 0;
     t.run = 0;
@@ -328,6 +333,9 @@ void Engine::best_prediction(std::size_t m) noexcept {
   if (config_.use_rigid && rigid_prediction(m, &pos, &err)) {
     t.src = PredictionSource::kRigid;
   } else if (t.state != TrackState::kLost && t.since_meas <= max_predict_frames_ &&
+             config_.use_neighbour_fit && neighbour_prediction(m, &pos, &err)) {
+    t.src = PredictionSource::kNeighbours;
+  } else if (t.state != TrackState::kLost && t.since_meas <= max_predict_frames_ &&
              config_.use_constraints && constraint_prediction(m, &pos, &err)) {
     t.src = PredictionSource::kConstraints;
   } else if (t.state != TrackState::kLost && t.since_meas <= max_predict_frames_) {
@@ -409,6 +417,35 @@ bool Engine::rigid_prediction(std::size_t m, Vec3f* pos, float* err) const noexc
     }
   }
   return false;
+}
+
+bool Engine::neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept {
+  const Track& t = tracks_[m];
+  std::array<Vec3f, kMaxNeighbors> ref{};
+  std::array<Vec3f, kMaxNeighbors> obs{};
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < adj_[m].size(); ++k) {
+    const int p = tracks_[adj_[m][k].other].point;
+    if (p >= 0 && (t.nsnap_mask & (1U << k)) != 0U) {
+      ref[n] = t.nsnap_mm[k];
+      obs[n] = pts_[static_cast<std::size_t>(p)];
+      ++n;
+    }
+  }
+  if (n < 3) {
+    return false;
+  }
+  const auto mask = static_cast<std::uint32_t>((1UL << n) - 1UL);
+  const float ok_rms = 2.0F * model_.noise_mm + 2.0F;
+  const dsp::RigidFitResult fit = robust_fit(ref.data(), obs.data(), n, mask, ok_rms);
+  if (fit.status != dsp::RigidFitStatus::kOk) {
+    return false;
+  }
+  *pos = fit.transform.apply(t.last_meas_mm);
+  // Skin markers drift against their neighbours while hidden: the error grows with the gap.
+  *err = model_.noise_mm + 2.0F * fit.rms_residual_mm +
+         kNeighbourDriftMmPerS * static_cast<float>(t.since_meas) / config_.rate_hz;
+  return true;
 }
 
 bool Engine::constraint_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept {
@@ -769,9 +806,9 @@ void Engine::handle_leftovers() noexcept {
       bool near_any = false;
       const float far2 = far_ghost_mm_ * far_ghost_mm_;
       for (std::size_t m = 0; m < n && !near_any; ++m) {
-        near_any = tracks_[m].point >= 0 &&
-                   (pts_[static_cast<std::size_t>(tracks_[m].point)] - pts_[p]).squaredNorm() <=
-                       far2;
+        near_any =
+            tracks_[m].point >= 0 &&
+            (pts_[static_cast<std::size_t>(tracks_[m].point)] - pts_[p]).squaredNorm() <= far2;
       }
       if (!near_any) {
         owner_[p] = -2;  // far from every marker
@@ -1077,6 +1114,14 @@ void Engine::update_tracks() noexcept {
       t.since_meas = 0;
       t.since_acquired = (fresh || t.gap_before > 0) ? 0 : t.since_acquired + 1;
       t.run = (fresh || t.gap_before > 0) ? 1 : t.run + 1;
+      t.nsnap_mask = 0;
+      for (std::size_t k = 0; k < adj_[m].size(); ++k) {
+        const int q = tracks_[adj_[m][k].other].point;
+        if (q >= 0) {
+          t.nsnap_mm[k] = pts_[static_cast<std::size_t>(q)];
+          t.nsnap_mask |= 1U << k;
+        }
+      }
       const int c = cluster_of_[m];
       if (c >= 0) {
         const Cluster& cl = model_.clusters[static_cast<std::size_t>(c)];

@@ -364,6 +364,7 @@ SimResult run_sim(const Recording& truth, const std::vector<int>& model_index,
   std::vector<double> step_us;
   outs.reserve(input.frames.size());
   std::size_t pr = 0;
+  std::size_t pn = 0;
   std::size_t pc = 0;
   std::size_t po = 0;
   // The engine runs inside the firmware loop over the simulated HAL, as on the box
@@ -382,6 +383,9 @@ SimResult run_sim(const Recording& truth, const std::vector<int>& model_index,
           case core::engine::PredictionSource::kConstraints:
             ++pc;
             break;
+          case core::engine::PredictionSource::kNeighbours:
+            ++pn;
+            break;
           default:
             ++po;
             break;
@@ -395,6 +399,7 @@ SimResult run_sim(const Recording& truth, const std::vector<int>& model_index,
   (void)run_in_loop(model, options.engine, 0, input, on_output);
   SimResult r = score_outputs(truth, model_index, model, input, outs, pts, idx);
   r.pred_rigid = pr;
+  r.pred_neighbours = pn;
   r.pred_constraints = pc;
   r.pred_own = po;
   if (!step_us.empty()) {
@@ -468,8 +473,9 @@ std::string summary_table(const SimResult& r) {
                 static_cast<unsigned long long>(r.ghosts_rejected));
   o << buf;
   std::snprintf(buf, sizeof buf,
-                "| predicted samples by source | rigid %zu, constraints %zu, own history %zu |\n",
-                r.pred_rigid, r.pred_constraints, r.pred_own);
+                "| predicted samples by source | rigid %zu, neighbours %zu, constraints %zu, own "
+                "history %zu |\n",
+                r.pred_rigid, r.pred_neighbours, r.pred_constraints, r.pred_own);
   o << buf;
   std::snprintf(buf, sizeof buf,
                 "| step time (host) | mean %.1f us, p99 %.1f us, max %.1f us |\n\n", r.step_mean_us,

@@ -54,6 +54,7 @@ enum class PredictionSource : std::uint8_t {
   kOwnHistory = 1,
   kConstraints = 2,  // own history corrected by distance constraints
   kRigid = 3,        // rigid cluster fit
+  kNeighbours = 4,   // rigid fit of the constraint neighbours (as they were at the last sight)
 };
 
 [[nodiscard]] const char* to_string(PredictionSource s) noexcept;
@@ -79,6 +80,9 @@ struct EngineConfig {
   OwnPredictor own_predictor = OwnPredictor::kAverageVelocity;
   bool use_rigid = true;
   bool use_constraints = true;
+  /// Rigid fit of the marker's constraint neighbours (>= 3 measured now and at its last
+  /// sight) for markers without a usable cluster: skin markers of one segment move together.
+  bool use_neighbour_fit = true;
   /// Output measured markers through the Kalman filter (no lag: filtered, not delayed).
   bool smooth_output = false;
   /// Gate radius = gate_sigma x expected error, clamped to [gate_min_mm, gate_max_mm].
@@ -190,6 +194,9 @@ class Engine {
     // Rigid snapshot: cluster members' positions at this marker's last measured frame.
     std::array<Vec3f, kMaxClusterMembers> snap_mm{};
     std::uint32_t snap_mask = 0;
+    // Neighbour snapshot: the constraint neighbours (adj_ order) at the last measured frame.
+    std::array<Vec3f, kMaxNeighbors> nsnap_mm{};
+    std::uint32_t nsnap_mask = 0;
   };
   struct Candidate {
     Vec3f pos_mm = Vec3f::Zero();
@@ -212,6 +219,7 @@ class Engine {
   void best_prediction(std::size_t m) noexcept;
   bool rigid_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
   bool constraint_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
+  bool neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
   void repair_swaps() noexcept;
   float constraint_score(std::size_t m, const Vec3f& pos, int* checked = nullptr,
                          float* mean_r2 = nullptr) const noexcept;

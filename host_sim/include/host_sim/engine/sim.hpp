@@ -130,6 +130,7 @@ struct SimResult {
   std::uint64_t ghosts_rejected = 0;
   std::vector<Bucket> buckets;
   std::size_t pred_rigid = 0;
+  std::size_t pred_neighbours = 0;
   std::size_t pred_constraints = 0;
   std::size_t pred_own = 0;
   double step_mean_us = 0.0;
