@@ -148,7 +148,8 @@ SimResult score_outputs(const Recording& truth, const std::vector<int>& model_in
                         const core::engine::MarkerModel& model, const SimInput& input,
                         const std::vector<core::MarkerFrame>& outputs,
                         const std::vector<std::vector<int>>& points,
-                        const std::vector<std::size_t>& frame_index) {
+                        const std::vector<std::size_t>& frame_index, std::size_t short_gap_frames) {
+  double short_se = 0.0;
   const std::size_t markers = model.marker_count;
   const std::size_t frames = input.frames.size();
   const double rate = truth.rate_hz > 0.0 ? truth.rate_hz : 100.0;
@@ -252,6 +253,11 @@ SimResult score_outputs(const Recording& truth, const std::vector<int>& model_in
           ++unfilled[b];
         } else {
           const double e = static_cast<double>((s.pos_mm - t).norm());
+          if (short_gap_frames > 0 &&
+              gl * rate / 1000.0 < static_cast<double>(short_gap_frames) - 0.5) {
+            short_se += e * e;
+            ++r.short_gap_n;
+          }
           if (gi.has_base[f * markers + m] != 0) {
             const core::Vec3f bp(gi.base_xyz[(f * markers + m) * 3],
                                  gi.base_xyz[(f * markers + m) * 3 + 1],
@@ -351,6 +357,8 @@ SimResult score_outputs(const Recording& truth, const std::vector<int>& model_in
     bk.unfilled = unfilled[b];
     r.buckets.push_back(bk);
   }
+  r.short_gap_rmse_mm =
+      r.short_gap_n > 0 ? std::sqrt(short_se / static_cast<double>(r.short_gap_n)) : 0.0;
   return r;
 }
 
@@ -397,7 +405,8 @@ SimResult run_sim(const Recording& truth, const std::vector<int>& model_index,
     idx.push_back(f);
   };
   (void)run_in_loop(model, options.engine, 0, input, on_output);
-  SimResult r = score_outputs(truth, model_index, model, input, outs, pts, idx);
+  SimResult r = score_outputs(truth, model_index, model, input, outs, pts, idx,
+                              static_cast<std::size_t>(std::max(options.lag_frames, 0)));
   r.pred_rigid = pr;
   r.pred_neighbours = pn;
   r.pred_constraints = pc;
@@ -428,7 +437,10 @@ SimResult run_sim(const Recording& truth, const std::vector<int>& model_index,
       lidx.push_back(f);
     };
     (void)run_in_loop(model, options.engine, options.lag_frames, input, take);
-    const SimResult lr = score_outputs(truth, model_index, model, input, louts, lpts, lidx);
+    const SimResult lr = score_outputs(truth, model_index, model, input, louts, lpts, lidx,
+                                       static_cast<std::size_t>(options.lag_frames));
+    r.lag_short_gap_n = lr.short_gap_n;
+    r.lag_short_gap_rmse_mm = lr.short_gap_rmse_mm;
     for (std::size_t b = 0; b < r.buckets.size(); ++b) {
       r.buckets[b].n_lag = lr.buckets[b].n;
       r.buckets[b].lag_rmse_mm = lr.buckets[b].rmse_mm;
@@ -481,6 +493,16 @@ std::string summary_table(const SimResult& r) {
                 "| step time (host) | mean %.1f us, p99 %.1f us, max %.1f us |\n\n", r.step_mean_us,
                 r.step_p99_us, r.step_max_us);
   o << buf;
+  if (r.lag_frames > 0) {
+    std::snprintf(
+        buf, sizeof buf,
+        "Gaps shorter than the lag (%d frames): RMSE lag 0 %.2f mm (%zu samples), lag %d "
+        "%.2f mm (%zu samples): %.1fx\n\n",
+        r.lag_frames, r.short_gap_rmse_mm, r.short_gap_n, r.lag_frames, r.lag_short_gap_rmse_mm,
+        r.lag_short_gap_n,
+        r.lag_short_gap_rmse_mm > 0.0 ? r.short_gap_rmse_mm / r.lag_short_gap_rmse_mm : 0.0);
+    o << buf;
+  }
   o << "Fill error of hidden samples (mm), lag 0 vs the study's baseline (average velocity n=12, "
        "true labels)";
   if (r.lag_frames > 0) {
@@ -531,7 +553,8 @@ std::string result_json(const SimResult& r) {
     << ",\n  \"swaps_repaired\": " << r.swaps_repaired << ",\n  \"relabels\": " << r.relabels
     << ",\n  \"step_mean_us\": " << r.step_mean_us << ",\n  \"step_p99_us\": " << r.step_p99_us
     << ",\n  \"step_max_us\": " << r.step_max_us << ",\n  \"lag_frames\": " << r.lag_frames
-    << ",\n  \"buckets\": [";
+    << ",\n  \"short_gap_rmse_mm\": " << r.short_gap_rmse_mm
+    << ",\n  \"lag_short_gap_rmse_mm\": " << r.lag_short_gap_rmse_mm << ",\n  \"buckets\": [";
   for (std::size_t b = 0; b < r.buckets.size(); ++b) {
     const Bucket& k = r.buckets[b];
     o << (b == 0 ? "\n" : ",\n") << "    {\"label\": \"" << k.label << "\", \"gaps\": " << k.gaps

@@ -35,7 +35,7 @@ struct Run {
 };
 
 Run simulate(const std::string& rel, const engine::FaultProfile& faults, std::size_t learn_to = 0,
-             std::size_t sim_from = 0) {
+             std::size_t sim_from = 0, int lag = 0) {
   const Recording full = io::read_recording(test_support::data_path(rel));
   engine::LearnOptions lo;
   lo.last_frame = learn_to;
@@ -46,6 +46,7 @@ Run simulate(const std::string& rel, const engine::FaultProfile& faults, std::si
   const engine::SimInput input = engine::inject_faults(truth, idx, faults, 1);
   engine::SimOptions opt;
   opt.engine.rate_hz = static_cast<float>(truth.rate_hz);
+  opt.lag_frames = lag;
   run.result = engine::run_sim(truth, idx, run.model, input, opt);
   std::printf(
       "%s: accuracy %.4f %%, ghost leakage %.4f %%, long swaps %zu, first correct %.0f ms\n",
@@ -143,5 +144,25 @@ TEST_CASE("identification from scratch with a model learned from another part of
     // Measured without faults: tennis 99.54 %, sprint 97.88 % (a model from 0.64 s of
     // sprinting does not cover every pose of the second half; a few labels go wrong later).
     CHECK(r.accuracy_after_start >= 0.975);
+  }
+}
+
+TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real time",
+          "[sim][real][lag]") {
+  struct Case {
+    const char* rel;
+    int lag;
+  };
+  // 100 ms of lag at 240 Hz and at 60 Hz. Measured: 4.1x (3.02 -> 0.74 mm) and 3.4x.
+  for (const Case c :
+       {Case{"aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24},
+        Case{"opensim-org+opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/"
+             "subject01_walk.trc",
+             6}}) {
+    INFO(c.rel);
+    const engine::SimResult r = simulate(c.rel, engine::FaultProfile{}, 0, 0, c.lag).result;
+    REQUIRE(r.short_gap_n > 0);
+    REQUIRE(r.lag_short_gap_n == r.short_gap_n);
+    CHECK(r.short_gap_rmse_mm >= 2.0 * r.lag_short_gap_rmse_mm);
   }
 }

@@ -129,6 +129,11 @@ struct SimResult {
   std::uint64_t new_tracks = 0;
   std::uint64_t ghosts_rejected = 0;
   std::vector<Bucket> buckets;
+  // Hidden samples in gaps shorter than the lag (frames), lag 0 and lag N (when a lag is set).
+  std::size_t short_gap_n = 0;
+  double short_gap_rmse_mm = 0.0;
+  std::size_t lag_short_gap_n = 0;
+  double lag_short_gap_rmse_mm = 0.0;
   std::size_t pred_rigid = 0;
   std::size_t pred_neighbours = 0;
   std::size_t pred_constraints = 0;
@@ -159,7 +164,8 @@ struct SimResult {
                                       const core::engine::MarkerModel& model, const SimInput& input,
                                       const std::vector<core::MarkerFrame>& outputs,
                                       const std::vector<std::vector<int>>& points,
-                                      const std::vector<std::size_t>& frame_index);
+                                      const std::vector<std::size_t>& frame_index,
+                                      std::size_t short_gap_frames = 0);
 
 [[nodiscard]] std::string summary_table(const SimResult& r);
 [[nodiscard]] std::string result_json(const SimResult& r);
