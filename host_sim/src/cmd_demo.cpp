@@ -5,6 +5,8 @@
 // replay source, recording sink, recorded LEDs) into firmware::EngineProcessor, the processor
 // gaplessd runs (engine/loop_run.hpp); the output is scored against the truth like `gapless sim`.
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <memory>
 #include <random>
@@ -58,20 +60,43 @@ int run_demo(double seconds, std::uint64_t seed, double learn_seconds) {
   std::vector<std::size_t> fidx;
   outs.reserve(frames);
   const std::size_t n = model.marker_count;
+  std::array<std::size_t, 5> by_source{};  // indexed by core::engine::PredictionSource
+  std::vector<double> steps_us;
+  steps_us.reserve(frames);
   const engine::LoopRunResult run = engine::run_in_loop(
       model, cfg, 0, input,
       [&](const core::MarkerFrame& out, std::size_t f, const firmware::EngineProcessor& proc,
-          double /*step_us*/) {
+          double step_us) {
         std::vector<int> p(n);
         for (std::size_t m = 0; m < n; ++m) {
           p[m] = proc.engine().emitted_point(m);
+          if (out.markers[m].state == core::MarkerState::kPredicted) {
+            ++by_source[static_cast<std::size_t>(proc.engine().engine().prediction_source(m))];
+          }
         }
+        steps_us.push_back(step_us);
         outs.push_back(out);
         pts.push_back(std::move(p));
         fidx.push_back(f);
       },
       period_us);
-  const engine::SimResult r = engine::score_outputs(truth, idx, model, input, outs, pts, fidx);
+  engine::SimResult r = engine::score_outputs(truth, idx, model, input, outs, pts, fidx);
+  using Src = core::engine::PredictionSource;
+  r.pred_rigid = by_source[static_cast<std::size_t>(Src::kRigid)];
+  r.pred_neighbours = by_source[static_cast<std::size_t>(Src::kNeighbours)];
+  r.pred_constraints = by_source[static_cast<std::size_t>(Src::kConstraints)];
+  r.pred_own = by_source[static_cast<std::size_t>(Src::kOwnHistory)];
+  if (!steps_us.empty()) {
+    std::vector<double> c = steps_us;
+    std::sort(c.begin(), c.end());
+    double sum = 0.0;
+    for (const double v : c) {
+      sum += v;
+    }
+    r.step_mean_us = sum / static_cast<double>(c.size());
+    r.step_p99_us = c[static_cast<std::size_t>(0.99 * static_cast<double>(c.size() - 1))];
+    r.step_max_us = c.back();
+  }
 
   std::printf(
       "gapless demo: synthetic arm (%zu markers) at %.0f Hz, seed %llu; model learned from "
