@@ -2,7 +2,7 @@
 
 #include <unistd.h>
 
-#include <toml++/toml.h>
+#include "firmware/toml.hpp"
 #include <cmath>
 #include <fstream>
 #include <initializer_list>

@@ -1,6 +1,6 @@
 #include "firmware/model_file.hpp"
 
-#include <toml++/toml.h>
+#include "firmware/toml.hpp"
 #include <cerrno>
 #include <cstdio>
 #include <cstring>

@@ -15,3 +15,7 @@ foreach(src ${fuzz_sources})
   get_filename_component(n ${src} NAME_WE)
   gapless_add_fuzzer(${n} ${src})
 endforeach()
+# The TOML target also feeds the daemon config parser (gaplessd_lib).
+if(TARGET fuzz_model_toml)
+  target_link_libraries(fuzz_model_toml PRIVATE gaplessd_lib)
+endif()

@@ -1,5 +1,5 @@
 // Fault injection for the simulator (docs/SIM.md).
-#include <toml++/toml.h>
+#include "firmware/toml.hpp"
 #include <algorithm>
 #include <cmath>
 #include <map>

@@ -7,3 +7,12 @@ add_dependencies(test_gaplessd gaplessd)
 gapless_add_test(test_e2e_loopback SOURCES test_e2e_loopback.cpp LIBS host_sim_lib REAL_DATA
   TIMEOUT 180)
 add_dependencies(test_e2e_loopback gaplessd gapless)
+# Own copies of the TOML readers with assert() live in every build type (the test's header says
+# why); the libraries' copies of these objects are then not linked.
+gapless_add_test(test_toml_bad_input SOURCES test_toml_bad_input.cpp
+  ${PROJECT_SOURCE_DIR}/firmware/config.cpp ${PROJECT_SOURCE_DIR}/firmware/model_file.cpp
+  LIBS firmware_app hal_linux)
+target_compile_options(test_toml_bad_input PRIVATE -UNDEBUG)
+target_include_directories(test_toml_bad_input PRIVATE ${PROJECT_SOURCE_DIR}/firmware/include)
+target_include_directories(test_toml_bad_input SYSTEM PRIVATE
+  ${PROJECT_BINARY_DIR}/firmware/tomlpp_include)
