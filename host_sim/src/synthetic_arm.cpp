@@ -60,7 +60,14 @@ Recording make_synthetic_arm(const SyntheticArmOptions& o) {
                                   elbow_pos + r_fore * L.tw,
                                   elbow_pos + r_fore * L.ow};
     for (std::size_t m = 0; m < 6; ++m) {
-      const Eigen::Vector3d n(noise(rng), noise(rng), noise(rng));
+      // One draw per statement: the order in which function arguments are evaluated is
+      // unspecified (GCC goes right to left on x86-64, left to right on aarch64), and the arm
+      // must be the same recording on the host and on the box. z, y, x is the order the host
+      // always used, so the host's recording is unchanged.
+      const double nz = noise(rng);
+      const double ny = noise(rng);
+      const double nx = noise(rng);
+      const Eigen::Vector3d n(nx, ny, nz);
       r.set(f, m, (p[m] + n).cast<float>(), SampleState::kMeasured, 0.5F);
     }
   }
