@@ -245,8 +245,13 @@ SimInput inject_faults(const Recording& truth, const std::vector<int>& model_ind
       Ghost g;
       g.end = f + static_cast<std::size_t>(p.ghost_min_frames) +
               static_cast<std::size_t>(u01(rng) * (p.ghost_max_frames - p.ghost_min_frames + 1));
-      core::Vec3f dir(static_cast<float>(gauss(rng)), static_cast<float>(gauss(rng)),
-                      static_cast<float>(gauss(rng)));
+      // One draw per statement: argument evaluation order is unspecified (GCC: right to left
+      // on x86-64, left to right on aarch64), and the box must see the host's faults. z, y, x is
+      // the order the host always used.
+      const auto dz = static_cast<float>(gauss(rng));
+      const auto dy = static_cast<float>(gauss(rng));
+      const auto dx = static_cast<float>(gauss(rng));
+      core::Vec3f dir(dx, dy, dz);
       dir.normalize();
       if (u01(rng) < p.ghost_near_share) {
         g.anchor = static_cast<int>(
