@@ -155,10 +155,13 @@ int self_test(long cycles) {
   const firmware::LoopStats& s = loop.stats();
   std::printf(
       "gaplessd self-test: cycles=%llu missed_deadlines=%llu overruns=%llu input_lost=%s "
-      "wake_late_p99<=%lluus wake_late_max=%lluus\n",
+      "wake_late_min=%lluus wake_late_mean=%.1fus wake_late_p50<=%lluus wake_late_p99<=%lluus "
+      "wake_late_max=%lluus\n",
       static_cast<unsigned long long>(s.cycles),
       static_cast<unsigned long long>(s.missed_deadlines),
       static_cast<unsigned long long>(s.overruns), s.input_lost ? "yes" : "no",
+      static_cast<unsigned long long>(s.wake_late_us.min()), s.wake_late_us.mean(),
+      static_cast<unsigned long long>(s.wake_late_us.quantile_upper_bound(0.5)),
       static_cast<unsigned long long>(s.wake_late_us.quantile_upper_bound(0.99)),
       static_cast<unsigned long long>(s.wake_late_us.max()));
   return 0;
@@ -256,13 +259,15 @@ int run(const firmware::DaemonConfig& cfg, const core::engine::MarkerModel* mode
       const core::protocol::StatsMessage m =
           firmware::make_stats_message(snap, source->counters(), sink.send_failures(), now);
       (void)sink.publish_stats(m);
-      const std::string line = firmware::format_stats_line(m);
+      const std::string line = firmware::format_stats_line(m, &snap.loop);
       std::fprintf(stderr, "%s\n", line.c_str());
+      char late[64];
+      firmware::format_lateness_status(snap.loop, late, sizeof late);
       char status[120];
-      std::snprintf(status, sizeof status, "frames %llu, %s, missed deadlines %llu",
+      std::snprintf(status, sizeof status, "frames %llu, %s, missed deadlines %llu, %s",
                     static_cast<unsigned long long>(m.frames_processed),
                     m.input_lost != 0U ? "input lost" : "input ok",
-                    static_cast<unsigned long long>(m.missed_deadlines));
+                    static_cast<unsigned long long>(m.missed_deadlines), late);
       (void)watchdog.status(status);
     }
   });
@@ -308,7 +313,8 @@ int run(const firmware::DaemonConfig& cfg, const core::engine::MarkerModel* mode
   if (publisher.load(last)) {
     const core::protocol::StatsMessage m = firmware::make_stats_message(
         last, source->counters(), sink.send_failures(), clock.now_us());
-    std::fprintf(stderr, "%s\ngaplessd: stopped\n", firmware::format_stats_line(m).c_str());
+    std::fprintf(stderr, "%s\ngaplessd: stopped\n",
+                 firmware::format_stats_line(m, &last.loop).c_str());
   }
   g_loop.store(nullptr);
   return 0;

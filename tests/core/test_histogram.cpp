@@ -30,3 +30,22 @@ TEST_CASE("log histogram quantiles, max and sum") {
   h.reset();
   CHECK(h.count() == 0);
 }
+
+TEST_CASE("log histogram min and mean are exact; empty is 0") {
+  LogHistogram h;
+  CHECK(h.min() == 0);
+  CHECK(h.mean() == 0.0);
+  h.add(7);
+  CHECK(h.min() == 7);
+  CHECK(h.mean() == 7.0);
+  h.add(3);
+  h.add(20);
+  h.add(0);
+  CHECK(h.min() == 0);
+  CHECK(h.max() == 20);
+  CHECK(h.mean() == Approx(7.5));
+  CHECK(h.quantile_upper_bound(0.5) == 8);  // 0, 3, 7, 20: the median is in [4, 8)
+  h.reset();
+  h.add(12);
+  CHECK(h.min() == 12);  // reset forgets the old minimum
+}

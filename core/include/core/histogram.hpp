@@ -1,6 +1,7 @@
 // LogHistogram: counts of non-negative integer samples (µs) in power-of-two buckets:
 // bucket 0 holds 0, bucket k holds [2^(k-1), 2^k), the last bucket everything above.
-// Callers: loop stats (wake-up lateness, stage times). Cost: O(1) add, no heap.
+// Also exact count, sum, mean, min and max. Callers: loop stats (wake-up lateness, stage times).
+// Cost: O(1) add, no heap.
 #pragma once
 
 #include <array>
@@ -17,6 +18,9 @@ class LogHistogram {
     ++counts_[bucket_of(v)];
     ++n_;
     sum_ += v;
+    if (n_ == 1 || v < min_) {
+      min_ = v;
+    }
     if (v > max_) {
       max_ = v;
     }
@@ -53,6 +57,12 @@ class LogHistogram {
 
   [[nodiscard]] std::uint64_t count() const noexcept { return n_; }
   [[nodiscard]] std::uint64_t max() const noexcept { return max_; }
+  /// Smallest sample; 0 when empty.
+  [[nodiscard]] std::uint64_t min() const noexcept { return min_; }
+  /// Exact mean of the samples; 0 when empty.
+  [[nodiscard]] double mean() const noexcept {
+    return n_ == 0 ? 0.0 : static_cast<double>(sum_) / static_cast<double>(n_);
+  }
   [[nodiscard]] std::uint64_t sum() const noexcept { return sum_; }
   [[nodiscard]] std::uint64_t bucket(std::size_t b) const noexcept { return counts_[b]; }
   void reset() noexcept { *this = LogHistogram{}; }
@@ -62,6 +72,7 @@ class LogHistogram {
   std::uint64_t n_ = 0;
   std::uint64_t sum_ = 0;
   std::uint64_t max_ = 0;
+  std::uint64_t min_ = 0;
 };
 
 }  // namespace core

@@ -5,6 +5,7 @@
 // Cost: publish = one seqlock store per cycle (~100 words); report = formatting, stats thread.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 
@@ -41,7 +42,13 @@ class StatsPublisher final : public CycleObserver {
                                                               const hal::SourceCounters& in,
                                                               std::uint64_t sink_send_failures,
                                                               std::uint64_t uptime_us) noexcept;
-/// One log line (no newline), e.g. "gaplessd: cycles=... frames_in=... ...".
-[[nodiscard]] std::string format_stats_line(const core::protocol::StatsMessage& m);
+/// One log line (no newline), e.g. "gaplessd: cycles=... frames_in=... ...". With `loop` (the
+/// snapshot the message came from) the wake-up lateness also shows min, mean and the p50 bucket
+/// bound, which the wire message does not carry: "late_min=3us late_mean=41.2us late_p50<=64us".
+[[nodiscard]] std::string format_stats_line(const core::protocol::StatsMessage& m,
+                                            const LoopStats* loop = nullptr);
+/// Wake-up lateness in a few words for the systemd STATUS text, e.g. "late p50<=64us mean 41us
+/// max 180us"; at most `size` - 1 characters.
+void format_lateness_status(const LoopStats& loop, char* out, std::size_t size) noexcept;
 
 }  // namespace firmware

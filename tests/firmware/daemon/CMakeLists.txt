@@ -16,3 +16,4 @@ target_compile_options(test_toml_bad_input PRIVATE -UNDEBUG)
 target_include_directories(test_toml_bad_input PRIVATE ${PROJECT_SOURCE_DIR}/firmware/include)
 target_include_directories(test_toml_bad_input SYSTEM PRIVATE
   ${PROJECT_BINARY_DIR}/firmware/tomlpp_include)
+gapless_add_test(test_stats_line SOURCES test_stats_line.cpp LIBS gaplessd_lib)

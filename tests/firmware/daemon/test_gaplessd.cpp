@@ -323,6 +323,8 @@ TEST_CASE("gaplessd runs on loopback: frames in, markers, names and stats out, c
   CHECK(WEXITSTATUS(status) == 0);
   CHECK(log.str().find("gaplessd: stopped") != std::string::npos);
   CHECK(log.str().find("cycles=") != std::string::npos);  // the stats thread's line
+  CHECK(log.str().find(" late_mean=") != std::string::npos);  // lateness min/mean/p50 too
+  CHECK(log.str().find(" late_p50<=") != std::string::npos);
   REQUIRE(frames.size() == 100);
   for (std::size_t i = 0; i < frames.size(); ++i) {
     const core::MarkerFrame& m = frames[i];
@@ -342,7 +344,7 @@ TEST_CASE("gaplessd runs on loopback: frames in, markers, names and stats out, c
   bool status_line = false;
   for (const std::string& n : notes) {
     watchdog = watchdog || n == "WATCHDOG=1";
-    status_line = status_line || n.rfind("STATUS=", 0) == 0;
+    status_line = status_line || (n.rfind("STATUS=", 0) == 0 && n.find("late p50<=") != n.npos);
   }
   CHECK(watchdog);
   CHECK(status_line);
