@@ -80,7 +80,7 @@ TEST_CASE("sim on a 240 Hz kneel-to-prone capture with the default faults", "[si
       simulate("aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d",
                engine::FaultProfile{});
   const engine::SimResult& r = run.result;
-  // Target 99.9 %: met (measured 99.91 %, seed 1).
+  // Target 99.9 %: met (measured 99.96 %, seed 1).
   CHECK(r.accuracy >= 0.999);
   CHECK(r.ghost_leakage <= 0.001);  // target met (0 of 607)
   CHECK(r.long_swaps == 0);         // target met
@@ -104,7 +104,7 @@ TEST_CASE("sim on a 250 Hz sprint and a 60 Hz walk with the default faults", "[s
                           "subject01_walk.trc"}) {
     INFO(rel);
     const engine::SimResult r = simulate(rel, engine::FaultProfile{}).result;
-    CHECK(r.accuracy >= 0.996);  // target 99.9 %; measured 99.80 % / 99.70 %
+    CHECK(r.accuracy >= 0.998);  // target 99.9 %; measured 99.84 % / 99.88 %
     CHECK(r.ghost_leakage <= 0.001);
     CHECK(r.long_swaps == 0);
     const engine::Bucket* b = bucket(r, "200-500 ms");
@@ -120,10 +120,10 @@ TEST_CASE("sim on a 50 Hz tennis serve (fast arm, low rate) with the default fau
       simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
                engine::FaultProfile{})
           .result;
-  // The hardest case here: 50 Hz, racket arm moving up to ~20 cm per frame. Measured 94.7 %,
-  // ghost leakage 1.6 % (target 0.1 %: NOT met), swaps > 10 frames remain.
-  CHECK(r.accuracy >= 0.94);
-  CHECK(r.ghost_leakage <= 0.05);
+  // The hardest case here: 50 Hz, racket arm moving up to ~20 cm per frame. Measured 97.0 %,
+  // ghost leakage 0.81 % (target 0.1 %: NOT met), 5 swaps > 10 frames.
+  CHECK(r.accuracy >= 0.965);
+  CHECK(r.ghost_leakage <= 0.01);
 }
 
 TEST_CASE("identification from scratch with a model learned from another part of the trial",
@@ -153,7 +153,7 @@ TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real
     const char* rel;
     int lag;
   };
-  // 100 ms of lag at 240 Hz and at 60 Hz. Measured: 4.1x (3.02 -> 0.74 mm) and 3.4x.
+  // 100 ms of lag at 240 Hz and at 60 Hz. Measured: 3.9x (3.02 -> 0.77 mm) and 3.4x.
   for (const Case c :
        {Case{"aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24},
         Case{"opensim-org+opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/"

@@ -96,8 +96,10 @@ struct EngineConfig {
   float own_accel_mm_per_s2 = 8000.0F;
   /// Own-history predictions are given up after this many frames (0 = 2 s).
   int max_predict_frames = 0;
-  /// Frames a candidate track must live before it may be identified.
-  int confirm_frames = 3;
+  /// Frames a candidate track must live before it may be identified (1 = at once: the
+  /// provisional checks of a re-acquired marker reject wrong identifications; measured better
+  /// than 2 or 3 on every recording in docs/ENGINE.md).
+  int confirm_frames = 1;
   /// A candidate not identified after this many frames is a ghost.
   int candidate_max_age = 40;
   /// Subtracted from the normalised assignment cost (gate = 1) when a point keeps its
