@@ -3,7 +3,8 @@
 // test builds its own copies of firmware/config.cpp and firmware/model_file.cpp with assert() live
 // (-UNDEBUG, see CMakeLists.txt), so a reader that includes toml++ another way aborts here in
 // every build type, not only in host-asan and fuzz builds. Inputs: the toml++ asserts found by
-// fuzzing (tests/fuzz/fuzz_model_toml.cpp; one per distinct assert, plus neighbours).
+// fuzzing (tests/fuzz/fuzz_model_toml.cpp; one per distinct assert, plus neighbours) and a
+// non-ASCII code point that hit toml++'s undefined behaviour.
 #include <catch2/catch.hpp>
 #include <cstddef>
 #include <memory>
@@ -27,6 +28,10 @@ const std::string kBad[] = {
     bytes("a = [}\n"),    // parse_value: "!is_value_terminator(*cp)"
     bytes("a = [1,}\n"),  // the same after an element
     bytes("# c\n   names =[}\0[\"LASI\", \"RASI\"]\n"),
+    // U+0287 where a key may start: toml++'s is_non_ascii_horizontal_whitespace reached
+    // TOML_UNREACHABLE (undefined behaviour; UBSan reports it in host-asan builds).
+    bytes("\xca\x87\n"),
+    bytes("a = 1 \xc3\xa9\n"),
 };
 }  // namespace
 
