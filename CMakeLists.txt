@@ -27,6 +27,12 @@ endif()
 set(GAPLESS_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of real recordings for tests")
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# Eigen's explicit SIMD rounds differently per architecture (NEON adds a 3-vector's squares as
+# (x0^2 + x1^2) + x2^2 and calls fused multiply-add directly; SSE code is scalar for 3-vectors),
+# so the box and the host simulator would compute different distances and take different
+# engine decisions. Scalar Eigen everywhere (with -ffp-contract=off on arm64) keeps them
+# bit-identical; it must be global (mixing it across libraries breaks Eigen's alignment ABI).
+add_compile_definitions(EIGEN_DONT_VECTORIZE)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod>=1.6)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
