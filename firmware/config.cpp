@@ -2,12 +2,12 @@
 
 #include <unistd.h>
 
-#include "firmware/toml.hpp"
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
 #include <sstream>
 #include <string_view>
+#include "firmware/toml.hpp"
 
 #include "hal/linux/ipv4.hpp"
 

@@ -1,6 +1,5 @@
 #include "firmware/model_file.hpp"
 
-#include "firmware/toml.hpp"
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -8,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <vector>
+#include "firmware/toml.hpp"
 
 namespace firmware {
 

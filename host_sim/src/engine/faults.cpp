@@ -1,11 +1,11 @@
 // Fault injection for the simulator (docs/SIM.md).
-#include "firmware/toml.hpp"
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <random>
 #include <set>
 #include <sstream>
+#include "firmware/toml.hpp"
 
 #include "host_sim/engine/model_io.hpp"
 #include "host_sim/engine/sim.hpp"

@@ -322,7 +322,7 @@ TEST_CASE("gaplessd runs on loopback: frames in, markers, names and stats out, c
   CHECK(WIFEXITED(status));
   CHECK(WEXITSTATUS(status) == 0);
   CHECK(log.str().find("gaplessd: stopped") != std::string::npos);
-  CHECK(log.str().find("cycles=") != std::string::npos);  // the stats thread's line
+  CHECK(log.str().find("cycles=") != std::string::npos);      // the stats thread's line
   CHECK(log.str().find(" late_mean=") != std::string::npos);  // lateness min/mean/p50 too
   CHECK(log.str().find(" late_p50<=") != std::string::npos);
   REQUIRE(frames.size() == 100);
