@@ -1,6 +1,7 @@
 #include "core/engine/engine.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include "core/dsp/distance_constraints.hpp"
@@ -53,15 +54,6 @@ constexpr float kCandidatePredGates = 2.0F;
 constexpr float kTightTolMm = 20.0F;
 // Growth of a neighbour fit's expected error with the time the marker has been hidden (mm/s).
 constexpr float kNeighbourDriftMmPerS = 100.0F;
-
-int popcount(std::uint32_t v) noexcept {
-  int n = 0;
-  while (v != 0U) {
-    v &= v - 1U;
-    ++n;
-  }
-  return n;
-}
 
 }  // namespace
 
@@ -361,7 +353,7 @@ dsp::RigidFitResult robust_fit(const Vec3f* ref, const Vec3f* obs, std::size_t c
                                std::uint32_t mask, float ok_rms_mm) noexcept {
   dsp::RigidFitResult best = dsp::fit_rigid(ref, obs, count, mask);
   if (best.status != dsp::RigidFitStatus::kOk || best.rms_residual_mm <= ok_rms_mm ||
-      popcount(mask) < 4) {
+      std::popcount(mask) < 4) {
     return best;
   }
   for (std::size_t i = 0; i < count; ++i) {
@@ -397,7 +389,7 @@ bool Engine::rigid_prediction(std::size_t m, Vec3f* pos, float* err) const noexc
   const Track& t = tracks_[m];
   const float ok_rms = 2.0F * model_.noise_mm + 2.0F;
   const std::uint32_t common = visible & t.snap_mask & ~(1U << self);
-  if (popcount(common) >= 3 && t.state != TrackState::kLost) {
+  if (std::popcount(common) >= 3 && t.state != TrackState::kLost) {
     // The layout as it was when this marker was last seen (follows skin and subject).
     const dsp::RigidFitResult fit =
         robust_fit(t.snap_mm.data(), obs.data(), cl.members.size(), common, ok_rms);
@@ -407,7 +399,7 @@ bool Engine::rigid_prediction(std::size_t m, Vec3f* pos, float* err) const noexc
       return true;
     }
   }
-  if (popcount(visible) >= 3) {
+  if (std::popcount(visible) >= 3) {
     const dsp::RigidFitResult fit =
         robust_fit(cl.layout_mm.data(), obs.data(), cl.members.size(), visible, ok_rms);
     if (fit.status == dsp::RigidFitStatus::kOk) {

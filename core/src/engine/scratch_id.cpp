@@ -1,24 +1,12 @@
 #include "core/engine/scratch_id.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include "core/dsp/rigid_fit.hpp"
 
 namespace core::engine {
-
-namespace {
-
-int popcount64(std::uint64_t v) noexcept {
-  int n = 0;
-  while (v != 0U) {
-    v &= v - 1U;
-    ++n;
-  }
-  return n;
-}
-
-}  // namespace
 
 Status ScratchIdentifier::configure(const MarkerModel* model,
                                     const ScratchParams& params) noexcept {
@@ -229,7 +217,7 @@ void ScratchIdentifier::search_component(std::uint32_t limit) noexcept {
     if (w * 64 + 64 > npts_) {
       bits &= npts_ > w * 64 ? (std::uint64_t{1} << (npts_ - w * 64)) - 1U : 0U;
     }
-    free_points += popcount64(bits);
+    free_points += std::popcount(bits);
   }
   full_ = std::min(members, free_points);
   // Pass 1: one greedy descent (cheapest candidate, no alternatives) from every seed: cheap,
@@ -253,7 +241,7 @@ void ScratchIdentifier::narrow(std::size_t n, const Neighbor& nb, const Vec3f& a
   for (std::size_t w = 0; w < kWords; ++w) {
     std::uint64_t bits = d[w] & ~used_[w];
     while (bits != 0U) {
-      const int b = __builtin_ctzll(bits);
+      const int b = std::countr_zero(bits);
       bits &= bits - 1U;
       ++work_;
       const std::size_t q = w * 64 + static_cast<std::size_t>(b);
@@ -269,7 +257,7 @@ void ScratchIdentifier::narrow(std::size_t n, const Neighbor& nb, const Vec3f& a
 int ScratchIdentifier::available(std::size_t m) const noexcept {
   int c = 0;
   for (std::size_t w = 0; w < kWords; ++w) {
-    c += popcount64(dom_[m][w] & ~used_[w]);
+    c += std::popcount(dom_[m][w] & ~used_[w]);
   }
   return c;
 }
@@ -361,7 +349,7 @@ void ScratchIdentifier::dfs(int labeled, float cost) noexcept {
   for (std::size_t w = 0; w < kWords; ++w) {
     std::uint64_t bits = dom_[m][w] & ~used_[w];
     while (bits != 0U) {
-      const int b = __builtin_ctzll(bits);
+      const int b = std::countr_zero(bits);
       bits &= bits - 1U;
       const std::size_t p = w * 64 + static_cast<std::size_t>(b);
       const float r2 = seed ? 0.0F : residual(m, p);
