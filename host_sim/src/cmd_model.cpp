@@ -27,6 +27,8 @@ void add_model_command(CLI::App& app, int& exit_code) {
                   "Pairs with a distance std below this are rigid (cluster)");
   cmd->add_option("--constraints-per-marker", a->learn.constraints_per_marker,
                   "Most stable pairs kept per marker");
+  cmd->add_option("--cross-constraints-per-marker", a->learn.cross_constraints_per_marker,
+                  "Further most stable pairs per marker to markers outside its rigid cluster");
   cmd->callback([a, &exit_code] {
     const Recording r = io::read_recording(a->in);
     const core::engine::MarkerModel m = engine::learn_model(r, a->learn);
