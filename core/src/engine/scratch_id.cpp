@@ -92,7 +92,6 @@ ScratchResult ScratchIdentifier::identify(const Vec3f* anchor_mm, const std::uin
   }
   used_ = Bits{};
   trail_size_ = 0;
-  open_ = 0;
   for (std::size_t m = 0; m < n_; ++m) {
     anchored_[m] = anchored != nullptr ? anchored[m] : 0;
     if (anchored_[m] != 0) {
@@ -102,7 +101,6 @@ ScratchResult ScratchIdentifier::identify(const Vec3f* anchor_mm, const std::uin
     best_[m] = -1;
     nknown_[m] = 0;
     dom_[m] = all;
-    open_ += anchored_[m] != 0 ? 0 : 1;
   }
   work_ = 0;
   budget_ = budget;
@@ -322,7 +320,7 @@ void ScratchIdentifier::dfs(int labeled, float cost) noexcept {
       best_[m] = cur_[m] >= 0 ? cur_[m] : std::int16_t{-1};
     }
   }
-  if (work_ >= budget_ || work_ >= limit_ || (complete_stop_ && best_labeled_ >= full_)) {
+  if (work_ >= budget_ || work_ >= limit_ || best_labeled_ >= full_) {
     return;
   }
   // Bound: every open marker with a candidate left could still be labeled.
@@ -387,9 +385,7 @@ void ScratchIdentifier::dfs(int labeled, float cost) noexcept {
   }
   // Absent (occluded, or a candidate that belongs to nobody).
   cur_[m] = kAbsent;
-  --open_;
   dfs(labeled, cost);
-  ++open_;
   cur_[m] = kUnknown;
 }
 
@@ -397,7 +393,6 @@ void ScratchIdentifier::try_value(std::size_t m, std::int16_t p, int labeled, fl
   const auto pu = static_cast<std::size_t>(p);
   const std::size_t mark = trail_size_;
   cur_[m] = p;
-  --open_;
   used_[pu / 64] |= std::uint64_t{1} << (pu % 64);
   for (const Neighbor& nb : adj_[m]) {
     const std::size_t o = nb.other;
@@ -424,7 +419,6 @@ void ScratchIdentifier::try_value(std::size_t m, std::int16_t p, int labeled, fl
     dom_[trail_[trail_size_].marker] = trail_[trail_size_].dom;
   }
   used_[pu / 64] &= ~(std::uint64_t{1} << (pu % 64));
-  ++open_;
   cur_[m] = kUnknown;
 }
 

@@ -105,14 +105,12 @@ class ScratchIdentifier {
   Bits used_{};
   std::array<TrailEntry, kTrail> trail_{};
   std::size_t trail_size_ = 0;
-  int open_ = 0;  // markers neither known nor absent
   int best_labeled_ = -1;
   float best_cost_ = 0.0F;
   std::uint32_t work_ = 0;
   std::uint32_t budget_ = 0;
   std::uint32_t limit_ = 0;  // work limit of the current seed's subtree
   int full_ = 0;             // the most markers a labeling can have
-  bool complete_stop_ = true;
   bool greedy_ = false;
   std::size_t max_branch_ = kMaxBranch;
 };
