@@ -14,28 +14,6 @@
 #include "host_sim/synthetic_arm.hpp"
 
 namespace host_sim {
-namespace {
-
-Recording slice(const Recording& r, std::size_t f0, std::size_t f1) {
-  Recording s = r;
-  f1 = f1 == 0 ? r.frame_count() : std::min(f1, r.frame_count());
-  if (f0 >= f1) {
-    throw Error("sim: empty frame range");
-  }
-  s.resize(f1 - f0, r.marker_count());
-  s.names = r.names;
-  for (std::size_t f = f0; f < f1; ++f) {
-    for (std::size_t m = 0; m < r.marker_count(); ++m) {
-      if (r.has(f, m)) {
-        s.set(f - f0, m, r.pos(f, m), r.state(f, m), r.residual_mm[r.index(f, m)]);
-      }
-    }
-  }
-  return s;
-}
-
-}  // namespace
-
 void add_sim_command(CLI::App& app, int& exit_code) {
   auto* cmd =
       app.add_subcommand("sim", "Inject faults into a labeled recording, run the engine, score it");
@@ -111,7 +89,8 @@ void add_sim_command(CLI::App& app, int& exit_code) {
     } else {
       model = engine::read_model(a->model);
     }
-    const Recording truth = (a->first > 0 || a->last > 0) ? slice(full, a->first, a->last) : full;
+    const Recording truth =
+        (a->first > 0 || a->last > 0) ? slice_frames(full, a->first, a->last) : full;
     const std::vector<int> idx = engine::match_columns(truth, model);
     const engine::SimInput input = engine::inject_faults(truth, idx, profile, a->seed);
     engine::SimOptions opt;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cctype>
 
+#include "host_sim/error.hpp"
+
 namespace host_sim {
 
 const char* to_string(SampleState s) noexcept {
@@ -118,6 +120,25 @@ GapStats gap_stats(const Recording& r) {
   }
   total.never_visible = false;
   return total;
+}
+
+Recording slice_frames(const Recording& r, std::size_t first, std::size_t last) {
+  last = last == 0 ? r.frame_count() : std::min(last, r.frame_count());
+  if (first >= last) {
+    throw Error("recording: empty frame range [" + std::to_string(first) + ", " +
+                std::to_string(last) + ")");
+  }
+  Recording s = r;
+  s.resize(last - first, r.marker_count());
+  s.names = r.names;
+  for (std::size_t f = first; f < last; ++f) {
+    for (std::size_t m = 0; m < r.marker_count(); ++m) {
+      if (r.has(f, m)) {
+        s.set(f - first, m, r.pos(f, m), r.state(f, m), r.residual_mm[r.index(f, m)]);
+      }
+    }
+  }
+  return s;
 }
 
 }  // namespace host_sim

@@ -77,6 +77,10 @@ struct Recording {
   std::size_t markers_ = 0;
 };
 
+/// Frames [first, last) of `r` (last 0 = to the end), every sample with its state and
+/// residual. Throws host_sim::Error when the range is empty.
+[[nodiscard]] Recording slice_frames(const Recording& r, std::size_t first, std::size_t last = 0);
+
 /// mm per one unit of `unit` ("mm" 1, "cm" 10, "m" 1000, "in" 25.4, ...); 0 when unknown.
 [[nodiscard]] double mm_per_unit(const std::string& unit) noexcept;
 

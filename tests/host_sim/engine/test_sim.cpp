@@ -20,18 +20,6 @@ Recording arm(double seconds) {
   return make_synthetic_arm(o);
 }
 
-Recording tail(const Recording& r, std::size_t from) {
-  Recording s = r;
-  s.resize(r.frame_count() - from, r.marker_count());
-  s.names = r.names;
-  for (std::size_t f = from; f < r.frame_count(); ++f) {
-    for (std::size_t m = 0; m < r.marker_count(); ++m) {
-      s.set(f - from, m, r.pos(f, m), r.state(f, m));
-    }
-  }
-  return s;
-}
-
 }  // namespace
 
 TEST_CASE("model learning finds the arm's rigid wrist cluster and the study's distances",
@@ -100,7 +88,7 @@ TEST_CASE("sim on the synthetic arm with the default faults", "[host][sim]") {
   engine::LearnOptions lo;
   lo.last_frame = 600;
   const core::engine::MarkerModel model = engine::learn_model(all, lo);
-  const Recording truth = tail(all, 600);
+  const Recording truth = slice_frames(all, 600);
   const std::vector<int> idx = engine::match_columns(truth, model);
   const engine::SimInput in = engine::inject_faults(truth, idx, engine::FaultProfile{}, 1);
   CHECK(in.ghost_points > 100);

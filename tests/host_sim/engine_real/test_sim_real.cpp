@@ -17,18 +17,6 @@ using namespace host_sim;
 
 namespace {
 
-Recording slice(const Recording& r, std::size_t from, std::size_t to) {
-  Recording s = r;
-  s.resize(to - from, r.marker_count());
-  s.names = r.names;
-  for (std::size_t f = from; f < to; ++f) {
-    for (std::size_t m = 0; m < r.marker_count(); ++m) {
-      s.set(f - from, m, r.pos(f, m), r.state(f, m));
-    }
-  }
-  return s;
-}
-
 struct Run {
   engine::SimResult result;
   core::engine::MarkerModel model;
@@ -41,7 +29,7 @@ Run simulate(const std::string& rel, const engine::FaultProfile& faults, std::si
   lo.last_frame = learn_to;
   Run run;
   run.model = engine::learn_model(full, lo);
-  const Recording truth = sim_from > 0 ? slice(full, sim_from, full.frame_count()) : full;
+  const Recording truth = sim_from > 0 ? slice_frames(full, sim_from) : full;
   const std::vector<int> idx = engine::match_columns(truth, run.model);
   const engine::SimInput input = engine::inject_faults(truth, idx, faults, 1);
   engine::SimOptions opt;
