@@ -6,7 +6,6 @@
 // gaplessd runs (engine/loop_run.hpp); the output is scored against the truth like `gapless sim`.
 #include <CLI/CLI.hpp>
 #include <algorithm>
-#include <array>
 #include <cstdio>
 #include <memory>
 #include <random>
@@ -23,18 +22,6 @@
 namespace host_sim {
 namespace {
 
-Recording tail(const Recording& r, std::size_t from) {
-  Recording s = r;
-  s.resize(r.frame_count() - from, r.marker_count());
-  s.names = r.names;
-  for (std::size_t f = from; f < r.frame_count(); ++f) {
-    for (std::size_t m = 0; m < r.marker_count(); ++m) {
-      s.set(f - from, m, r.pos(f, m), r.state(f, m));
-    }
-  }
-  return s;
-}
-
 int run_demo(double seconds, std::uint64_t seed, double learn_seconds) {
   SyntheticArmOptions opt;
   opt.seconds = seconds + learn_seconds;
@@ -44,7 +31,7 @@ int run_demo(double seconds, std::uint64_t seed, double learn_seconds) {
   engine::LearnOptions lo;
   lo.last_frame = learn_frames;
   const core::engine::MarkerModel model = engine::learn_model(all, lo);
-  const Recording truth = tail(all, learn_frames);
+  const Recording truth = slice_frames(all, learn_frames);
   const std::vector<int> idx = engine::match_columns(truth, model);
   const engine::SimInput input =
       engine::inject_faults(truth, idx, engine::FaultProfile{}, seed + 17);
@@ -55,48 +42,17 @@ int run_demo(double seconds, std::uint64_t seed, double learn_seconds) {
   cfg.rate_hz = static_cast<float>(truth.rate_hz);
   // The box's path: replay source -> firmware::Loop (virtual clock) -> firmware::EngineProcessor
   // -> recording sink (engine/loop_run.hpp); per output, which input point each marker took.
-  std::vector<core::MarkerFrame> outs;
-  std::vector<std::vector<int>> pts;
-  std::vector<std::size_t> fidx;
-  outs.reserve(frames);
   const std::size_t n = model.marker_count;
-  std::array<std::size_t, 5> by_source{};  // indexed by core::engine::PredictionSource
-  std::vector<double> steps_us;
-  steps_us.reserve(frames);
+  engine::OutputLog log;
+  log.outputs.reserve(frames);
   const engine::LoopRunResult run = engine::run_in_loop(
       model, cfg, 0, input,
-      [&](const core::MarkerFrame& out, std::size_t f, const firmware::EngineProcessor& proc,
-          double step_us) {
-        std::vector<int> p(n);
-        for (std::size_t m = 0; m < n; ++m) {
-          p[m] = proc.engine().emitted_point(m);
-          if (out.markers[m].state == core::MarkerState::kPredicted) {
-            ++by_source[static_cast<std::size_t>(proc.engine().engine().prediction_source(m))];
-          }
-        }
-        steps_us.push_back(step_us);
-        outs.push_back(out);
-        pts.push_back(std::move(p));
-        fidx.push_back(f);
-      },
+      [&log](const core::MarkerFrame& out, std::size_t f, const firmware::EngineProcessor& proc,
+             double step_us) { log.add(out, f, proc, step_us); },
       period_us);
-  engine::SimResult r = engine::score_outputs(truth, idx, model, input, outs, pts, fidx);
-  using Src = core::engine::PredictionSource;
-  r.pred_rigid = by_source[static_cast<std::size_t>(Src::kRigid)];
-  r.pred_neighbours = by_source[static_cast<std::size_t>(Src::kNeighbours)];
-  r.pred_constraints = by_source[static_cast<std::size_t>(Src::kConstraints)];
-  r.pred_own = by_source[static_cast<std::size_t>(Src::kOwnHistory)];
-  if (!steps_us.empty()) {
-    std::vector<double> c = steps_us;
-    std::sort(c.begin(), c.end());
-    double sum = 0.0;
-    for (const double v : c) {
-      sum += v;
-    }
-    r.step_mean_us = sum / static_cast<double>(c.size());
-    r.step_p99_us = c[static_cast<std::size_t>(0.99 * static_cast<double>(c.size() - 1))];
-    r.step_max_us = c.back();
-  }
+  engine::SimResult r =
+      engine::score_outputs(truth, idx, model, input, log.outputs, log.points, log.frame_index);
+  log.fill(r);
 
   std::printf(
       "gapless demo: synthetic arm (%zu markers) at %.0f Hz, seed %llu; model learned from "

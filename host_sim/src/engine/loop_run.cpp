@@ -121,4 +121,41 @@ LoopRunResult run_in_loop(const core::engine::MarkerModel& model,
   return r;
 }
 
+void OutputLog::add(const core::MarkerFrame& out, std::size_t frame,
+                    const firmware::EngineProcessor& proc, double step_us_now) {
+  const std::size_t n = out.markers.size();
+  std::vector<int> p(n);
+  for (std::size_t m = 0; m < n; ++m) {
+    p[m] = proc.engine().emitted_point(m);
+    if (out.markers[m].state == core::MarkerState::kPredicted) {
+      const auto src = static_cast<std::size_t>(proc.engine().engine().prediction_source(m));
+      ++by_source[std::min(src, by_source.size() - 1)];
+    }
+  }
+  outputs.push_back(out);
+  points.push_back(std::move(p));
+  frame_index.push_back(frame);
+  step_us.push_back(step_us_now);
+}
+
+void OutputLog::fill(SimResult& r) const {
+  using Src = core::engine::PredictionSource;
+  r.pred_rigid = by_source[static_cast<std::size_t>(Src::kRigid)];
+  r.pred_neighbours = by_source[static_cast<std::size_t>(Src::kNeighbours)];
+  r.pred_constraints = by_source[static_cast<std::size_t>(Src::kConstraints)];
+  r.pred_own = by_source[static_cast<std::size_t>(Src::kOwnHistory)];
+  if (step_us.empty()) {
+    return;
+  }
+  std::vector<double> c = step_us;
+  std::sort(c.begin(), c.end());
+  double sum = 0.0;
+  for (const double v : c) {
+    sum += v;
+  }
+  r.step_mean_us = sum / static_cast<double>(c.size());
+  r.step_p99_us = c[static_cast<std::size_t>(0.99 * static_cast<double>(c.size() - 1))];
+  r.step_max_us = c.back();
+}
+
 }  // namespace host_sim::engine

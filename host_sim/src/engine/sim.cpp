@@ -365,80 +365,27 @@ SimResult score_outputs(const Recording& truth, const std::vector<int>& model_in
 SimResult run_sim(const Recording& truth, const std::vector<int>& model_index,
                   const core::engine::MarkerModel& model, const SimInput& input,
                   const SimOptions& options) {
-  const std::size_t markers = model.marker_count;
-  std::vector<core::MarkerFrame> outs;
-  std::vector<std::vector<int>> pts;
-  std::vector<std::size_t> idx;
-  std::vector<double> step_us;
-  outs.reserve(input.frames.size());
-  std::size_t pr = 0;
-  std::size_t pn = 0;
-  std::size_t pc = 0;
-  std::size_t po = 0;
   // The engine runs inside the firmware loop over the simulated HAL, as on the box
-  // (loop_run.hpp); each output arrives here while its introspection is valid.
-  auto on_output = [&](const core::MarkerFrame& out, std::size_t f,
-                       const firmware::EngineProcessor& proc, double us) {
-    step_us.push_back(us);
-    std::vector<int> p(markers);
-    for (std::size_t m = 0; m < markers; ++m) {
-      p[m] = proc.engine().emitted_point(m);
-      if (out.markers[m].state == core::MarkerState::kPredicted) {
-        switch (proc.engine().engine().prediction_source(m)) {
-          case core::engine::PredictionSource::kRigid:
-            ++pr;
-            break;
-          case core::engine::PredictionSource::kConstraints:
-            ++pc;
-            break;
-          case core::engine::PredictionSource::kNeighbours:
-            ++pn;
-            break;
-          default:
-            ++po;
-            break;
-        }
-      }
-    }
-    outs.push_back(out);
-    pts.push_back(std::move(p));
-    idx.push_back(f);
-  };
-  (void)run_in_loop(model, options.engine, 0, input, on_output);
-  SimResult r = score_outputs(truth, model_index, model, input, outs, pts, idx,
-                              static_cast<std::size_t>(std::max(options.lag_frames, 0)));
-  r.pred_rigid = pr;
-  r.pred_neighbours = pn;
-  r.pred_constraints = pc;
-  r.pred_own = po;
-  if (!step_us.empty()) {
-    double s = 0.0;
-    for (double v : step_us) {
-      s += v;
-    }
-    r.step_mean_us = s / static_cast<double>(step_us.size());
-    std::vector<double> c = step_us;
-    std::sort(c.begin(), c.end());
-    r.step_p99_us = c[static_cast<std::size_t>(0.99 * static_cast<double>(c.size() - 1))];
-    r.step_max_us = c.back();
-  }
+  // (loop_run.hpp); each output arrives in the log while its introspection is valid.
+  OutputLog log;
+  log.outputs.reserve(input.frames.size());
+  (void)run_in_loop(
+      model, options.engine, 0, input,
+      [&log](const core::MarkerFrame& out, std::size_t f, const firmware::EngineProcessor& proc,
+             double us) { log.add(out, f, proc, us); });
+  SimResult r =
+      score_outputs(truth, model_index, model, input, log.outputs, log.points, log.frame_index,
+                    static_cast<std::size_t>(std::max(options.lag_frames, 0)));
+  log.fill(r);
   if (options.lag_frames > 0) {
-    std::vector<core::MarkerFrame> louts;
-    std::vector<std::vector<int>> lpts;
-    std::vector<std::size_t> lidx;
-    auto take = [&](const core::MarkerFrame& out, std::size_t f,
-                    const firmware::EngineProcessor& proc, double /*us*/) {
-      std::vector<int> p(markers);
-      for (std::size_t m = 0; m < markers; ++m) {
-        p[m] = proc.engine().emitted_point(m);
-      }
-      louts.push_back(out);
-      lpts.push_back(std::move(p));
-      lidx.push_back(f);
-    };
-    (void)run_in_loop(model, options.engine, options.lag_frames, input, take);
-    const SimResult lr = score_outputs(truth, model_index, model, input, louts, lpts, lidx,
-                                       static_cast<std::size_t>(options.lag_frames));
+    OutputLog lag_log;
+    (void)run_in_loop(model, options.engine, options.lag_frames, input,
+                      [&lag_log](const core::MarkerFrame& out, std::size_t f,
+                                 const firmware::EngineProcessor& proc,
+                                 double us) { lag_log.add(out, f, proc, us); });
+    const SimResult lr =
+        score_outputs(truth, model_index, model, input, lag_log.outputs, lag_log.points,
+                      lag_log.frame_index, static_cast<std::size_t>(options.lag_frames));
     r.lag_short_gap_n = lr.short_gap_n;
     r.lag_short_gap_rmse_mm = lr.short_gap_rmse_mm;
     for (std::size_t b = 0; b < r.buckets.size(); ++b) {

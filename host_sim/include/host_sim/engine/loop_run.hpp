@@ -9,9 +9,11 @@
 // Cost: one loop cycle per input frame. Units: µs (virtual time, step wall time), frames.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <vector>
 
 #include "core/engine/engine.hpp"
 #include "core/engine/marker_model.hpp"
@@ -41,5 +43,22 @@ LoopRunResult run_in_loop(const core::engine::MarkerModel& model,
                           const core::engine::EngineConfig& config, int lag_frames,
                           const SimInput& input, const LoopOutputFn& on_output,
                           std::uint64_t period_us = 0);
+
+/// The outputs of one run as the scoring wants them (run_sim, the demo): per output, the input
+/// point each marker took and its input frame index; plus the source of every predicted
+/// sample and the step times, which `fill` copies into a SimResult.
+struct OutputLog {
+  std::vector<core::MarkerFrame> outputs;
+  std::vector<std::vector<int>> points;
+  std::vector<std::size_t> frame_index;
+  std::vector<double> step_us;
+  std::array<std::size_t, 5> by_source{};  // indexed by core::engine::PredictionSource
+
+  /// Use as (or from) the run_in_loop callback.
+  void add(const core::MarkerFrame& out, std::size_t frame, const firmware::EngineProcessor& proc,
+           double step_us_now);
+  /// Prediction sources and step time statistics (mean, p99, max) into `r`.
+  void fill(SimResult& r) const;
+};
 
 }  // namespace host_sim::engine
