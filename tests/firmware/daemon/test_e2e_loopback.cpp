@@ -34,68 +34,17 @@
 #include "host_sim/engine/sim.hpp"
 #include "host_sim/io/recording_io.hpp"
 #include "host_sim/recording.hpp"
-
-extern char** environ;
+#include "process_helpers.hpp"
 
 namespace {
 
-std::string env(const char* name) {
-  const char* v = std::getenv(name);
-  REQUIRE(v != nullptr);
-  return v;
-}
-
-pid_t spawn_sh(const std::string& cmd) {
-  const std::string full = "exec " + cmd;
-  const char* argv[] = {"/bin/sh", "-c", full.c_str(), nullptr};
-  pid_t pid = 0;
-  REQUIRE(posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char* const*>(argv), environ) ==
-          0);
-  return pid;
-}
-
-int wait_exit(pid_t pid) {
-  int st = 0;
-  REQUIRE(::waitpid(pid, &st, 0) == pid);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-/// Whether a UDP socket is bound to 127.0.0.1:port (host's /proc, also under qemu-user).
-bool udp_bound(std::uint16_t port) {
-  char want[32];
-  std::snprintf(want, sizeof want, "0100007F:%04X", port);
-  return slurp("/proc/net/udp").find(want) != std::string::npos;
-}
-
-std::uint16_t free_port() {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in sa{};
-  sa.sin_family = AF_INET;
-  sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  REQUIRE(::bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) == 0);
-  socklen_t len = sizeof sa;
-  getsockname(fd, reinterpret_cast<sockaddr*>(&sa), &len);
-  ::close(fd);
-  return ntohs(sa.sin_port);
-}
-
-bool wait_until(const std::function<bool()>& pred, int bound_ms) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(bound_ms);
-  while (!pred()) {
-    if (std::chrono::steady_clock::now() > end) {
-      return false;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return true;
-}
+using test_support::env;
+using test_support::free_port;
+using test_support::slurp;
+using test_support::spawn_sh;
+using test_support::udp_bound;
+using test_support::wait_exit;
+using test_support::wait_until;
 
 int run_sh(const std::string& cmd) {
   return wait_exit(spawn_sh(cmd));
