@@ -91,7 +91,7 @@ firmware::FrameProcessor* make_processor(const firmware::DaemonConfig& cfg,
                                          const core::engine::MarkerModel* model,
                                          std::string& error) {
   if (model != nullptr) {
-    static firmware::EngineProcessor engine;  // ~0.8 MB: a static
+    static firmware::EngineProcessor engine;  // ~1.3 MB: a static
     core::engine::EngineConfig ec;
     ec.rate_hz = static_cast<float>(cfg.rate_hz);
     if (engine.configure(*model, ec, static_cast<int>(cfg.lag_frames)) != core::Status::kOk) {

@@ -33,6 +33,7 @@ void add_sim_command(CLI::App& app, int& exit_code) {
     std::size_t learn_last = 0;
     std::size_t first = 0;
     std::size_t last = 0;
+    int confirm_frames = core::engine::EngineConfig{}.confirm_frames;
     std::string model_out;
   };
   auto a = std::make_shared<Args>();
@@ -51,6 +52,10 @@ void add_sim_command(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember({"avg", "kalman"}));
   cmd->add_flag("--no-rigid", a->no_rigid, "Do not use rigid cluster fits");
   cmd->add_flag("--no-constraints", a->no_constraints, "Do not use distance-constraint correction");
+  cmd->add_option("--confirm-frames", a->confirm_frames,
+                  "Frames a new track is held as a candidate before it may be identified "
+                  "(with --lag, its earlier frames are labeled back)")
+      ->check(CLI::Range(1, 40));
   cmd->add_flag("--print-profile", a->print_profile,
                 "Print the fault profile used (TOML) and exit");
   cmd->add_option("--learn-first", a->learn_first, "With --model auto: first frame learned from");
@@ -100,6 +105,7 @@ void add_sim_command(CLI::App& app, int& exit_code) {
                                    : core::engine::OwnPredictor::kAverageVelocity;
     opt.engine.use_rigid = !a->no_rigid;
     opt.engine.use_constraints = !a->no_constraints;
+    opt.engine.confirm_frames = a->confirm_frames;
     opt.lag_frames = a->lag;
     const engine::SimResult r = engine::run_sim(truth, idx, model, input, opt);
     std::printf("gapless sim: %s, seed %llu\n", a->in.c_str(),

@@ -192,7 +192,7 @@ void Engine::step(const PointFrame& in, MarkerFrame& out) noexcept {
     return;
   }
   counters_ = FrameCounters{};
-  swaps_.clear();
+  corrections_.clear();
   advance_ = 1;
   if (frames_ > 0 && in.frame_number > last_frame_number_) {
     const std::uint64_t d = in.frame_number - last_frame_number_;
@@ -207,6 +207,7 @@ void Engine::step(const PointFrame& in, MarkerFrame& out) noexcept {
     sids_[p] = in.points[p].source_id;
     owner_[p] = -1;
     fate_[p] = PointFate::kGhost;
+    point_cand_[p] = -1;
     if (!pts_[p].allFinite()) {
       owner_[p] = -2;  // unusable: a ghost by definition
       ++counters_.ghosts_rejected;
@@ -656,6 +657,24 @@ float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked,
   return bad;
 }
 
+float Engine::constraint_misfit(const MarkerFrame& frame, std::size_t m, const Vec3f& pos,
+                                int skip_a, int skip_b) const noexcept {
+  float r2 = 0.0F;
+  for (const Neighbor& nb : adj_[m]) {
+    const int o = static_cast<int>(nb.other);
+    if (o == skip_a || o == skip_b || nb.other >= frame.markers.size()) {
+      continue;
+    }
+    const MarkerSample& s = frame.markers[nb.other];
+    if (s.state != MarkerState::kMeasured && s.state != MarkerState::kBlended) {
+      continue;
+    }
+    const float e = ((s.pos_mm - pos).norm() - nb.mean_mm) / nb.tol_mm;
+    r2 += e * e;
+  }
+  return r2;
+}
+
 void Engine::check_consistency() noexcept {
   // A provisional marker (re-acquired lately, through a wide gate) that breaks its distance
   // constraints took a ghost or another marker's point: drop the assignment. Established
@@ -704,7 +723,6 @@ void Engine::repair_swaps() noexcept {
       if (tb.point >= 0 && tb.source_id == sa &&
           sids_[static_cast<std::size_t>(tb.point)] == ta.source_id) {
         ++counters_.swaps_repaired;
-        (void)swaps_.push_back(static_cast<std::uint16_t>(a));
         break;
       }
     }
@@ -760,7 +778,11 @@ void Engine::repair_swaps() noexcept {
       owner_[static_cast<std::size_t>(ta.point)] = static_cast<std::int16_t>(a);
       owner_[static_cast<std::size_t>(tb.point)] = static_cast<std::int16_t>(best);
       ++counters_.relabels;
-      (void)swaps_.push_back(static_cast<std::uint16_t>(a));
+      LabelCorrection c;
+      c.kind = LabelCorrection::Kind::kExchange;
+      c.a = static_cast<std::uint16_t>(a);
+      c.b = static_cast<std::uint16_t>(best);
+      (void)corrections_.push_back(c);
     }
   }
 }
@@ -856,18 +878,53 @@ void Engine::handle_leftovers() noexcept {
     }
     cands_[best].point = static_cast<int>(p);
     ++cands_[best].age;
+    point_cand_[p] = static_cast<std::int16_t>(best);
     owner_[p] = -3;
     fate_[p] = PointFate::kCandidate;
   }
-  for (Candidate& c : cands_) {
+  for (std::size_t i = 0; i < nlive; ++i) {
+    const auto k = static_cast<std::size_t>(live[i]);
+    Candidate& c = cands_[k];
     if (c.alive && c.point < 0) {
       c.alive = false;  // a real marker that reappeared stays visible; flicker is ghosting
+      note_continued_candidate(k);
     }
   }
   identify_candidates();
   for (std::size_t p = 0; p < npts_; ++p) {
     if (fate_[p] == PointFate::kCandidate) {
       ++counters_.unassigned_points;
+    }
+  }
+}
+
+void Engine::note_continued_candidate(std::size_t k) noexcept {
+  // A candidate without a point this frame may have been continued by a hidden marker that
+  // took its point in pass 2: then the candidate's earlier frames were that marker's (the lag
+  // buffer labels them back). The same continuation test as for a candidate's own point.
+  const Candidate& c = cands_[k];
+  const Vec3f expect = c.pos_mm + c.vel_mm_per_frame * static_cast<float>(advance_);
+  for (std::size_t m = 0; m < model_.marker_count; ++m) {
+    const Track& t = tracks_[m];
+    const bool reacquired =
+        t.point >= 0 &&
+        (t.since_meas > advance_ || t.state == TrackState::kUnseen || t.state == TrackState::kLost);
+    if (!reacquired) {
+      continue;
+    }
+    const auto p = static_cast<std::size_t>(t.point);
+    float d = (pts_[p] - expect).norm();
+    if (sids_[p] != 0 && sids_[p] == c.source_id) {
+      d *= 0.25F;
+    }
+    if (d < 0.5F * config_.gate_max_mm) {
+      LabelCorrection lc;
+      lc.kind = LabelCorrection::Kind::kLate;
+      lc.a = static_cast<std::uint16_t>(m);
+      lc.candidate = static_cast<std::uint16_t>(k);
+      lc.frames_back = static_cast<std::uint16_t>(c.age);
+      (void)corrections_.push_back(lc);
+      return;
     }
   }
 }
@@ -895,6 +952,14 @@ void Engine::identify_candidates() noexcept {
     assign(m, c.point, sids_[p]);
     c.alive = false;
     ++counters_.new_tracks;
+    if (c.age > 1) {
+      LabelCorrection lc;
+      lc.kind = LabelCorrection::Kind::kLate;
+      lc.a = static_cast<std::uint16_t>(m);
+      lc.candidate = static_cast<std::uint16_t>(cidx[ci]);
+      lc.frames_back = static_cast<std::uint16_t>(c.age - 1);
+      (void)corrections_.push_back(lc);
+    }
   };
   std::array<std::uint8_t, kMaxPoints> taken{};
   if (model_.has_structure()) {

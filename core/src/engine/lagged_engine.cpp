@@ -22,6 +22,11 @@ void LaggedEngine::reset() noexcept {
   count_ = 0;
   emitted_points_.fill(-1);
   skip_blend_.fill(0);
+  late_back_.fill(0);
+  for (auto& c : cand_points_) {
+    c.clear();
+  }
+  corrected_samples_ = 0;
 }
 
 bool LaggedEngine::step(const PointFrame& in, MarkerFrame& out) noexcept {
@@ -34,6 +39,19 @@ bool LaggedEngine::step(const PointFrame& in, MarkerFrame& out) noexcept {
   }
   count_ = count_ < kSlots ? count_ + 1 : kSlots;
   if (lag_ > 0) {
+    FixedVector<CandidatePoint, kMaxPoints>& cp = cand_points_[head_];
+    cp.clear();
+    const std::size_t np = std::min(in.points.size(), kMaxPoints);
+    for (std::size_t p = 0; p < np; ++p) {
+      if (engine_.point_fate(p) == PointFate::kCandidate && engine_.point_candidate(p) >= 0) {
+        CandidatePoint c;
+        c.candidate = static_cast<std::int16_t>(engine_.point_candidate(p));
+        c.point = static_cast<std::int16_t>(p);
+        c.pos_mm = in.points[p].pos_mm;
+        (void)cp.push_back(c);
+      }
+    }
+    apply_corrections();
     close_gaps(head_);
   }
   if (static_cast<int>(count_) > lag_) {
@@ -60,17 +78,92 @@ void LaggedEngine::emit(MarkerFrame& out) noexcept {
   --count_;
 }
 
+void LaggedEngine::apply_corrections() noexcept {
+  for (const LabelCorrection& c : engine_.corrections()) {
+    if (c.kind == LabelCorrection::Kind::kLate) {
+      apply_late(c.a, c.candidate, c.frames_back);
+    } else {
+      apply_exchange(c.a, c.b);
+    }
+  }
+}
+
+void LaggedEngine::apply_late(std::size_t m, std::size_t candidate,
+                              std::size_t frames_back) noexcept {
+  // The candidate held one point in each of its earlier frames (consecutive engine steps);
+  // label them as the marker, newest first, until a frame where the marker had a point of its
+  // own or the frame is no longer held.
+  const std::size_t held = count_ - 1;
+  std::size_t done = 0;
+  for (std::size_t k = 1; k <= frames_back && k <= held; ++k) {
+    const std::size_t slot = slot_back(k);
+    if (points_[slot][m] >= 0) {
+      break;
+    }
+    const CandidatePoint* hit = nullptr;
+    for (const CandidatePoint& c : cand_points_[slot]) {
+      if (static_cast<std::size_t>(c.candidate) == candidate) {
+        hit = &c;
+        break;
+      }
+    }
+    if (hit == nullptr) {
+      break;
+    }
+    MarkerSample& s = ring_[slot].markers[m];
+    late_replaced_[m] = s;
+    s.pos_mm = hit->pos_mm;
+    s.state = MarkerState::kMeasured;
+    s.expected_error_mm = engine_.model().noise_mm;
+    points_[slot][m] = hit->point;
+    done = k;
+    ++corrected_samples_;
+  }
+  late_back_[m] = static_cast<std::uint16_t>(done);
+}
+
+void LaggedEngine::apply_exchange(std::size_t a, std::size_t b) noexcept {
+  // The engine exchanged a's and b's points this frame. Going back, the frames in which both
+  // were measured and the exchange fits the distance constraints better are the swapped ones
+  // (a continuous misfit, not broken counts: just before the relabel the swapped points are
+  // still within tolerance). Where both fit equally (the markers met) the swap began.
+  const std::size_t held = count_ - 1;
+  const int ia = static_cast<int>(a);
+  const int ib = static_cast<int>(b);
+  for (std::size_t k = 1; k <= held; ++k) {
+    const std::size_t slot = slot_back(k);
+    if (points_[slot][a] < 0 || points_[slot][b] < 0) {
+      break;
+    }
+    MarkerFrame& f = ring_[slot];
+    const Vec3f pa = f.markers[a].pos_mm;
+    const Vec3f pb = f.markers[b].pos_mm;
+    const float now =
+        engine_.constraint_misfit(f, a, pa, ia, ib) + engine_.constraint_misfit(f, b, pb, ia, ib);
+    const float swapped =
+        engine_.constraint_misfit(f, a, pb, ia, ib) + engine_.constraint_misfit(f, b, pa, ia, ib);
+    if (!(swapped < now)) {
+      break;
+    }
+    std::swap(f.markers[a], f.markers[b]);
+    std::swap(points_[slot][a], points_[slot][b]);
+    corrected_samples_ += 2;
+  }
+}
+
 void LaggedEngine::close_gaps(std::size_t slot) noexcept {
   MarkerFrame& cur = ring_[slot];
   const std::size_t n = engine_.marker_count();
   for (std::size_t m = 0; m < n; ++m) {
     MarkerSample& s = cur.markers[m];
+    const std::size_t late = late_back_[m];
+    late_back_[m] = 0;
     if (engine_.assigned_point(m) < 0) {
       skip_blend_[m] = 0;
       continue;
     }
     const int g = engine_.gap_before(m);
-    if (g == 0) {
+    if (g == 0 && late == 0) {
       if (skip_blend_[m] != 0 && s.state == MarkerState::kBlended) {
         s.pos_mm = engine_.config().smooth_output ? s.pos_mm : engine_.measured_mm(m);
         s.state = MarkerState::kMeasured;
@@ -80,43 +173,64 @@ void LaggedEngine::close_gaps(std::size_t slot) noexcept {
       continue;
     }
     skip_blend_[m] = 0;
-    // The gap's frames must all still be held (not emitted) and be consecutive.
-    const auto gu = static_cast<std::size_t>(g);
-    if (g > lag_ || gu + 1 > count_ || gu + 1 > kSlots - 1) {
-      continue;
+    // The reappearance is `late` frames back when the marker was labeled back (late
+    // identification): its gap is the g - late frames before that.
+    const auto gu = static_cast<std::size_t>(std::max(g, 0));
+    const std::size_t gap = gu > late ? gu - late : 0;
+    // The sample at the reappearance and the prediction there.
+    const Vec3f data = late > 0 ? ring_[slot_back(late)].markers[m].pos_mm : engine_.measured_mm(m);
+    bool have_pred = engine_.has_prediction(m);
+    Vec3f pred = engine_.predicted_mm(m);
+    if (late > 0) {
+      have_pred = late_replaced_[m].state == MarkerState::kPredicted;
+      pred = late_replaced_[m].pos_mm;
     }
+    const Vec3f err = have_pred ? Vec3f(data - pred) : Vec3f::Zero();
+    // Frames of the gap still held (not emitted) and consecutive.
+    const std::size_t held = count_ - 1;
+    const std::size_t last = std::min(late + gap, held);  // oldest gap frame held
     bool consecutive = true;
-    for (std::size_t k = 1; k <= gu; ++k) {
-      const MarkerFrame& f = ring_[slot_back(k)];
-      const MarkerFrame& next = ring_[slot_back(k - 1)];
-      consecutive = consecutive && f.frame_number + 1 == next.frame_number;
+    for (std::size_t k = late + 1; k <= last; ++k) {
+      consecutive = consecutive &&
+                    ring_[slot_back(k)].frame_number + 1 == ring_[slot_back(k - 1)].frame_number;
     }
-    if (!consecutive) {
-      continue;
-    }
-    const Vec3f data = engine_.measured_mm(m);
-    // Anchor before the gap: a measured sample still in the ring, if any.
-    const bool have_before = gu + 2 <= count_ &&
-                             has_position(ring_[slot_back(gu + 1)].markers[m].state) &&
-                             ring_[slot_back(gu + 1)].markers[m].state != MarkerState::kPredicted;
-    const Vec3f before = have_before ? ring_[slot_back(gu + 1)].markers[m].pos_mm : data;
-    const Vec3f err =
-        engine_.has_prediction(m) ? Vec3f(data - engine_.predicted_mm(m)) : Vec3f::Zero();
-    for (std::size_t k = 1; k <= gu; ++k) {
-      // k frames back from the reappearance: position j = g + 1 - k in the gap (1-based).
-      MarkerSample& gs = ring_[slot_back(k)].markers[m];
-      const float w = static_cast<float>(gu + 1 - k) / static_cast<float>(gu + 1);
-      if (gs.state == MarkerState::kPredicted && engine_.has_prediction(m)) {
-        gs.pos_mm += w * err;
-      } else if (have_before) {
-        gs.pos_mm = before + w * (data - before);
-      } else {
-        continue;
+    const bool whole = gap > 0 && g <= lag_ && late + gap <= held && consecutive;
+    if (whole) {
+      // Anchor before the gap: a measured sample still in the ring, if any.
+      const bool before_held = late + gap + 1 <= held;
+      const MarkerSample& b = ring_[slot_back(before_held ? late + gap + 1 : 0)].markers[m];
+      const bool have_before =
+          before_held && has_position(b.state) && b.state != MarkerState::kPredicted;
+      const Vec3f before = have_before ? b.pos_mm : data;
+      for (std::size_t j = 1; j <= gap; ++j) {
+        // j frames back from the reappearance; weight of the correction there.
+        MarkerSample& gs = ring_[slot_back(late + j)].markers[m];
+        const float w = static_cast<float>(gap + 1 - j) / static_cast<float>(gap + 1);
+        if (gs.state == MarkerState::kPredicted && have_pred) {
+          gs.pos_mm += w * err;
+        } else if (have_before) {
+          gs.pos_mm = before + w * (data - before);
+        } else {
+          continue;
+        }
+        gs.state = MarkerState::kInterpolated;
       }
-      gs.state = MarkerState::kInterpolated;
+    } else if (late > 0 && have_pred && consecutive && last > late) {
+      // Labeled back but the gap began before the held frames: the held predictions are
+      // pulled towards the reappearance (zero correction at the oldest held frame), so the
+      // output meets the labeled samples without a jump.
+      const std::size_t span = last - late;
+      for (std::size_t j = 1; j <= span; ++j) {
+        MarkerSample& gs = ring_[slot_back(late + j)].markers[m];
+        if (gs.state == MarkerState::kPredicted) {
+          gs.pos_mm += (static_cast<float>(span + 1 - j) / static_cast<float>(span + 1)) * err;
+        }
+      }
+    } else if (late == 0) {
+      continue;  // the engine's own reappearance blend stays
     }
     if (s.state == MarkerState::kBlended) {
-      s.pos_mm = engine_.config().smooth_output ? s.pos_mm : data;
+      s.pos_mm = engine_.config().smooth_output ? s.pos_mm : engine_.measured_mm(m);
       s.state = MarkerState::kMeasured;
     }
     skip_blend_[m] = 1;

@@ -388,6 +388,11 @@ SimResult run_sim(const Recording& truth, const std::vector<int>& model_index,
                       lag_log.frame_index, static_cast<std::size_t>(options.lag_frames));
     r.lag_short_gap_n = lr.short_gap_n;
     r.lag_short_gap_rmse_mm = lr.short_gap_rmse_mm;
+    r.lag_accuracy = lr.accuracy;
+    r.lag_wrong = lr.wrong;
+    r.lag_unlabeled = lr.unlabeled;
+    r.lag_ghost_leakage = lr.ghost_leakage;
+    r.lag_long_swaps = lr.long_swaps;
     for (std::size_t b = 0; b < r.buckets.size(); ++b) {
       r.buckets[b].n_lag = lr.buckets[b].n;
       r.buckets[b].lag_rmse_mm = lr.buckets[b].rmse_mm;
@@ -441,6 +446,12 @@ std::string summary_table(const SimResult& r) {
                 r.step_p99_us, r.step_max_us);
   o << buf;
   if (r.lag_frames > 0) {
+    std::snprintf(buf, sizeof buf,
+                  "Lag %d output (look-back corrections applied): identification accuracy %.4f %% "
+                  "(wrong %zu, unlabeled %zu), ghost leakage %.4f %%, swaps > 10 frames %zu\n\n",
+                  r.lag_frames, 100.0 * r.lag_accuracy, r.lag_wrong, r.lag_unlabeled,
+                  100.0 * r.lag_ghost_leakage, r.lag_long_swaps);
+    o << buf;
     std::snprintf(
         buf, sizeof buf,
         "Gaps shorter than the lag (%d frames): RMSE lag 0 %.2f mm (%zu samples), lag %d "
@@ -501,7 +512,11 @@ std::string result_json(const SimResult& r) {
     << ",\n  \"step_mean_us\": " << r.step_mean_us << ",\n  \"step_p99_us\": " << r.step_p99_us
     << ",\n  \"step_max_us\": " << r.step_max_us << ",\n  \"lag_frames\": " << r.lag_frames
     << ",\n  \"short_gap_rmse_mm\": " << r.short_gap_rmse_mm
-    << ",\n  \"lag_short_gap_rmse_mm\": " << r.lag_short_gap_rmse_mm << ",\n  \"buckets\": [";
+    << ",\n  \"lag_short_gap_rmse_mm\": " << r.lag_short_gap_rmse_mm
+    << ",\n  \"lag_accuracy\": " << r.lag_accuracy << ",\n  \"lag_wrong\": " << r.lag_wrong
+    << ",\n  \"lag_unlabeled\": " << r.lag_unlabeled
+    << ",\n  \"lag_ghost_leakage\": " << r.lag_ghost_leakage
+    << ",\n  \"lag_long_swaps\": " << r.lag_long_swaps << ",\n  \"buckets\": [";
   for (std::size_t b = 0; b < r.buckets.size(); ++b) {
     const Bucket& k = r.buckets[b];
     o << (b == 0 ? "\n" : ",\n") << "    {\"label\": \"" << k.label << "\", \"gaps\": " << k.gaps

@@ -496,6 +496,212 @@ TEST_CASE("lag N interpolates gaps shorter than N from both ends", "[engine][lag
   }
 }
 
+namespace {
+
+// Runs a LaggedEngine over frames from `make` (frame f -> PointFrame + truth of its points) and
+// returns, per emitted frame, how many of `watch` markers were labeled with their own point and
+// how many were unlabeled although visible.
+struct LagScore {
+  std::vector<int> correct;
+  std::vector<int> unlabeled;
+  std::vector<int> wrong;
+  std::vector<core::MarkerFrame> outs;
+  std::uint64_t corrected = 0;
+};
+
+template <typename Make>
+LagScore run_lagged(const core::engine::MarkerModel& model, const EngineConfig& cfg, int lag,
+                    int frames, const std::vector<std::size_t>& watch, Make make) {
+  auto le = std::make_unique<core::engine::LaggedEngine>();
+  REQUIRE(le->configure(model, cfg, lag) == core::Status::kOk);
+  std::vector<std::vector<int>> truths;
+  LagScore sc;
+  core::MarkerFrame out;
+  auto score = [&](const core::MarkerFrame& o) {
+    const std::vector<int>& tr = truths[sc.outs.size()];
+    int ok = 0;
+    int un = 0;
+    int bad = 0;
+    for (std::size_t m : watch) {
+      const int p = le->emitted_point(m);
+      bool visible = false;
+      for (int t : tr) {
+        visible = visible || t == static_cast<int>(m);
+      }
+      if (p >= 0 && tr[static_cast<std::size_t>(p)] == static_cast<int>(m)) {
+        ++ok;
+      } else if (p >= 0) {
+        ++bad;
+      } else if (visible) {
+        ++un;
+      }
+    }
+    sc.correct.push_back(ok);
+    sc.unlabeled.push_back(un);
+    sc.wrong.push_back(bad);
+    sc.outs.push_back(o);
+  };
+  for (int f = 0; f < frames; ++f) {
+    std::vector<int> truth;
+    const core::PointFrame in = make(f, &truth);
+    truths.push_back(truth);
+    if (le->step(in, out)) {
+      score(out);
+    }
+  }
+  while (le->flush(out)) {
+    score(out);
+  }
+  sc.corrected = le->corrected_samples();
+  REQUIRE(sc.outs.size() == static_cast<std::size_t>(frames));
+  return sc;
+}
+
+}  // namespace
+
+TEST_CASE("lag N labels back a marker identified late from a candidate track",
+          "[engine][lag][lookback]") {
+  // Marker 4 is first seen at frame 30; with confirm_frames 3 its candidate is identified at
+  // frame 32 (by its distances to the measured mates of body B). In real time frames 30 and
+  // 31 stay unlabeled; with a lag they carry the marker's points.
+  Scene s = two_bodies();
+  const core::engine::MarkerModel model = model_of(s, false, true);
+  EngineConfig cfg = config200();
+  cfg.confirm_frames = 3;
+  FrameBuilder fb(8);
+  fb.ids.assign(8, 0);
+  auto make = [&](int f, std::vector<int>* truth) {
+    fb.hidden[4] = f < 30;
+    return fb.build(s.positions(f), static_cast<std::uint64_t>(f + 1), truth);
+  };
+  const LagScore rt = run_lagged(model, cfg, 0, 60, {4}, make);
+  const LagScore lagged = run_lagged(model, cfg, 10, 60, {4}, make);
+  for (int f = 30; f < 60; ++f) {
+    INFO("frame " << f);
+    CHECK(rt.wrong[static_cast<std::size_t>(f)] == 0);
+    CHECK(lagged.wrong[static_cast<std::size_t>(f)] == 0);
+    CHECK(rt.correct[static_cast<std::size_t>(f)] == (f < 32 ? 0 : 1));
+    CHECK(lagged.correct[static_cast<std::size_t>(f)] == 1);
+    CHECK(lagged.outs[static_cast<std::size_t>(f)].markers[4].state == MarkerState::kMeasured);
+    CHECK((lagged.outs[static_cast<std::size_t>(f)].markers[4].pos_mm - s.positions(f)[4]).norm() <
+          1e-3F);
+  }
+  CHECK(rt.corrected == 0);
+  CHECK(lagged.corrected == 2);
+}
+
+TEST_CASE("lag N labels back a reappearing marker and interpolates its gap before that",
+          "[engine][lag][lookback]") {
+  // Marker 0 circles fast (1.6 m/s, 200 mm radius) and is hidden for 30 frames: its own-history
+  // prediction misses the reappearance by more than the pass-2 gate, so the point becomes a
+  // candidate and is identified (nearest prediction, no model structure) after confirm_frames.
+  // In real time those frames are unlabeled; with a lag they are labeled back and the gap
+  // before them is corrected from both ends.
+  Scene s = two_bodies();
+  const core::engine::MarkerModel model = model_of(s, false, false);
+  EngineConfig cfg = config200();
+  cfg.confirm_frames = 4;
+  FrameBuilder fb(8);  // source ids name the slots at start-up; marker 0 returns with a new one
+  auto pos = [&](int f) {
+    std::vector<Vec3f> p = s.positions(f);
+    const float a = 0.04F * static_cast<float>(f);
+    p[0] = Vec3f(-300.0F + 200.0F * std::cos(a), 200.0F * std::sin(a), 1000.0F);
+    return p;
+  };
+  constexpr int kBack = 66;  // hidden 26 frames
+  auto make = [&](int f, std::vector<int>* truth) {
+    fb.hidden[0] = f >= 40 && f < kBack;
+    fb.ids[0] = f < kBack ? 1U : 100U;
+    return fb.build(pos(f), static_cast<std::uint64_t>(f + 1), truth);
+  };
+  const LagScore rt = run_lagged(model, cfg, 0, 110, {0}, make);
+  const LagScore lagged = run_lagged(model, cfg, 40, 110, {0}, make);
+  int rt_unlabeled = 0;
+  float rt_gap_err = 0.0F;
+  float lag_gap_err = 0.0F;
+  for (int f = 0; f < 110; ++f) {
+    INFO("frame " << f);
+    const auto k = static_cast<std::size_t>(f);
+    rt_unlabeled += rt.unlabeled[k];
+    CHECK(lagged.unlabeled[k] == 0);
+    CHECK(lagged.wrong[k] == 0);
+    CHECK(rt.wrong[k] == 0);
+    if (f >= 40 && f < kBack) {
+      const core::MarkerSample& ls = lagged.outs[k].markers[0];
+      CHECK(ls.state == MarkerState::kInterpolated);
+      lag_gap_err = std::max(lag_gap_err, (ls.pos_mm - pos(f)[0]).norm());
+      rt_gap_err = std::max(rt_gap_err, (rt.outs[k].markers[0].pos_mm - pos(f)[0]).norm());
+    }
+    if (f >= kBack) {
+      CHECK(lagged.outs[k].markers[0].state == MarkerState::kMeasured);
+    }
+  }
+  INFO("real-time unlabeled " << rt_unlabeled << ", worst gap error rt " << rt_gap_err
+                              << " mm, lag " << lag_gap_err << " mm");
+  CHECK(rt_unlabeled == 3);
+  CHECK(lagged.corrected == 3);
+  CHECK(lag_gap_err < 0.5F * rt_gap_err);
+}
+
+TEST_CASE("lag N carries a relabel back to where the swap began", "[engine][lag][lookback]") {
+  // The scene of the relabel test: A (0) and B (4) meet and stop; then they part slowly, and
+  // the engine follows the wrong one for a few frames until the distance constraints break
+  // and relabel. In real time those frames are wrong; with a lag the exchange is carried back
+  // through them.
+  Scene s;
+  s.marker_count = 8;
+  const std::vector<Vec3f> la = {Vec3f(0, 0, 0), Vec3f(-80, 30, 0), Vec3f(-60, -50, 20),
+                                 Vec3f(-90, 0, 60)};
+  const std::vector<Vec3f> lb = {Vec3f(0, 0, 0), Vec3f(70, 40, 0), Vec3f(85, -35, 15),
+                                 Vec3f(60, 10, -70)};
+  {
+    Body a;
+    a.markers = {0, 1, 2, 3};
+    a.local = la;
+    Body b;
+    b.markers = {4, 5, 6, 7};
+    b.local = lb;
+    s.bodies = {a, b};
+  }
+  const core::engine::MarkerModel model = model_of(s, false, true);
+  auto pos_at = [&](int f) {
+    float xa = 0.0F;
+    if (f < 50) {
+      xa = -100.0F + 2.0F * static_cast<float>(f);
+    } else if (f < 70) {
+      xa = 0.0F;
+    } else {
+      xa = -0.3F * static_cast<float>(f - 70);
+    }
+    std::vector<Vec3f> p(8);
+    for (std::size_t k = 0; k < 4; ++k) {
+      p[k] = Vec3f(xa, 0, 1000) + la[k];
+      p[4 + k] = Vec3f(-xa, 0, 1000) + lb[k];
+    }
+    return p;
+  };
+  FrameBuilder fb(8);
+  fb.ids.assign(8, 0);
+  auto make = [&](int f, std::vector<int>* truth) {
+    return fb.build(pos_at(f), static_cast<std::uint64_t>(f + 1), truth);
+  };
+  const LagScore rt = run_lagged(model, config200(), 0, 120, {0, 4}, make);
+  const LagScore lagged = run_lagged(model, config200(), 30, 120, {0, 4}, make);
+  int rt_wrong = 0;
+  int lag_wrong = 0;
+  // Frames 50..70: both points coincide, either labeling is right.
+  for (int f = 71; f < 120; ++f) {
+    rt_wrong += rt.wrong[static_cast<std::size_t>(f)];
+    lag_wrong += lagged.wrong[static_cast<std::size_t>(f)];
+    INFO("frame " << f);
+    CHECK(lagged.correct[static_cast<std::size_t>(f)] == 2);
+  }
+  INFO("real-time wrong samples " << rt_wrong);
+  CHECK(rt_wrong > 0);
+  CHECK(lag_wrong == 0);
+  CHECK(lagged.corrected >= static_cast<std::uint64_t>(rt_wrong));
+}
+
 TEST_CASE("configure rejects bad configurations", "[engine]") {
   Scene s = two_bodies();
   core::engine::MarkerModel model = model_of(s, true, true);

@@ -154,3 +154,27 @@ TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real
     CHECK(r.short_gap_rmse_mm >= 2.0 * r.lag_short_gap_rmse_mm);
   }
 }
+
+TEST_CASE("lag N: look-back corrections raise the identification of the lagged output",
+          "[sim][real][lag][lookback]") {
+  struct Case {
+    const char* rel;
+    int lag;
+    double min_accuracy;
+  };
+  // 40 ms of lag at 250 Hz (sprint) and 100 ms at 60 Hz (walk): candidates identified late and
+  // points a hidden marker took back in pass 2 are labeled back in the held frames. Measured
+  // (default faults, seed 1): sprint 99.84 % -> 99.96 %, walk 99.88 % -> 100 %.
+  for (const Case c : {Case{"keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 10, 0.9993},
+                       Case{"opensim-org+opensim-models/Pipelines/Gait10dof18musc/"
+                            "ExperimentalData/subject01_walk.trc",
+                            6, 0.9995}}) {
+    INFO(c.rel);
+    const engine::SimResult r = simulate(c.rel, engine::FaultProfile{}, 0, 0, c.lag).result;
+    CHECK(r.lag_accuracy >= c.min_accuracy);
+    CHECK(r.lag_accuracy > r.accuracy);
+    CHECK(r.lag_wrong <= r.wrong);
+    CHECK(r.lag_ghost_leakage <= 0.001);
+    CHECK(r.lag_long_swaps == 0);
+  }
+}

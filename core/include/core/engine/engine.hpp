@@ -16,7 +16,7 @@
 // Callers: firmware (through a FrameProcessor), LaggedEngine, host_sim (clean, sim, demo), tests.
 // Cost: bounded per step: O(M + P) tracks/points, gating O(M P), assignment per component
 // (Hungarian up to 32 x 64, greedy beyond), scratch identification bounded by a work budget.
-// No heap, no exceptions. The object is large (~0.6 MB): make it static or allocate it once in
+// No heap, no exceptions. The object is large (~1.0 MB): make it static or allocate it once in
 // the configure phase. Units: mm, µs, frames.
 #pragma once
 
@@ -70,6 +70,23 @@ enum class PointFate : std::uint8_t {
   kGhost = 1,      // rejected
   kCandidate = 2,  // held by an unconfirmed track
 };
+
+/// A decision of this step that changes labels the engine gave in earlier frames: the lag
+/// buffer (LaggedEngine) applies it to the frames it still holds; at lag 0 it is only reported.
+struct LabelCorrection {
+  enum class Kind : std::uint8_t {
+    kExchange = 0,  // markers a and b exchanged their points (a relabel): the engine had
+                    // followed a swap, which may have started frames earlier
+    kLate = 1,      // marker a was identified from a candidate track that held its point for
+                    // `frames_back` earlier frames (candidate slot `candidate`), unlabeled then
+  };
+  Kind kind = Kind::kExchange;
+  std::uint16_t a = 0;
+  std::uint16_t b = 0;
+  std::uint16_t candidate = 0;
+  std::uint16_t frames_back = 0;
+};
+inline constexpr std::size_t kMaxCorrections = kMaxMarkers;
 
 struct EngineConfig {
   float rate_hz = 200.0F;
@@ -163,8 +180,17 @@ class Engine {
   }
   /// Fate of input point p of the last step.
   [[nodiscard]] PointFate point_fate(std::size_t p) const noexcept { return fate_[p]; }
-  /// Markers relabeled / swapped in the last step (pairs of marker indices for swaps).
-  [[nodiscard]] std::size_t last_swap_count() const noexcept { return swaps_.size(); }
+  /// Label corrections of the last step (exchanges, late identifications), in order.
+  [[nodiscard]] const FixedVector<LabelCorrection, kMaxCorrections>& corrections() const noexcept {
+    return corrections_;
+  }
+  /// Candidate track (slot index) holding input point p in the last step, -1 when none.
+  [[nodiscard]] int point_candidate(std::size_t p) const noexcept { return point_cand_[p]; }
+  /// Misfit of marker m at `pos` to the other markers measured in `frame` (an output frame
+  /// of this engine; markers skip_a and skip_b left out, -1 for none): the sum over its
+  /// distance constraints of ((d - mean) / tolerance)^2, tolerance as in the step's own checks.
+  [[nodiscard]] float constraint_misfit(const MarkerFrame& frame, std::size_t m, const Vec3f& pos,
+                                        int skip_a, int skip_b) const noexcept;
   /// Totals since reset.
   [[nodiscard]] std::uint64_t frames() const noexcept { return frames_; }
   [[nodiscard]] std::uint64_t scratch_runs() const noexcept { return scratch_runs_; }
@@ -228,6 +254,7 @@ class Engine {
   void check_consistency() noexcept;
   void handle_leftovers() noexcept;
   void identify_candidates() noexcept;
+  void note_continued_candidate(std::size_t k) noexcept;
   void identify_from_scratch() noexcept;
   void assign(std::size_t m, int point, std::uint32_t sid) noexcept;
   void update_tracks() noexcept;
@@ -268,7 +295,8 @@ class Engine {
   std::array<float, kMaxAssignRows * kMaxAssignCols> cost_{};
   std::array<std::int16_t, kMaxPoints> free_cols_{};
   int advance_ = 1;
-  FixedVector<std::uint16_t, kMaxMarkers> swaps_;
+  FixedVector<LabelCorrection, kMaxCorrections> corrections_;
+  std::array<std::int16_t, kMaxPoints> point_cand_{};
   AssignmentSolver solver_;
   ScratchIdentifier scratch_;
   FrameCounters counters_{};

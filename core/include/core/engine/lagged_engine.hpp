@@ -5,10 +5,16 @@
 // error they had at the reappearance, growing linearly over the gap (zero at the last
 // measurement); frames without any prediction are interpolated linearly between the two
 // measurements. The reappearance blend is then unnecessary and the data is output directly.
+// Look-back: the engine's label corrections (Engine::corrections()) are applied to the frames
+// still held: a marker identified late from a candidate track gets the candidate's points in
+// the earlier frames (they were unlabeled), and an exchange of two markers' points (relabel) is
+// carried back through the held frames for as long as the exchange fits the distance
+// constraints of that frame better (the frames since the swap began).
 // Lag 0 = the engine itself (pure real time).
 // Callers: host_sim (clean, sim), firmware when a lag is configured, tests.
-// Cost: engine step + O(M x N) for the closed gaps of this frame; no heap, no exceptions.
-// Large object (~0.8 MB): static or allocated once in the configure phase. Units: mm, frames.
+// Cost: engine step + O(M x N) for the closed gaps of this frame + O(N x (C + degree)) per
+// label correction (C = candidate points in a frame); no heap, no exceptions.
+// Large object (~1.3 MB): static or allocated once in the configure phase. Units: mm, frames.
 #pragma once
 
 #include <array>
@@ -36,8 +42,18 @@ class LaggedEngine {
   [[nodiscard]] const Engine& engine() const noexcept { return engine_; }
   /// Input point each marker was measured from in the frame last emitted (-1 none).
   [[nodiscard]] int emitted_point(std::size_t m) const noexcept { return emitted_points_[m]; }
+  /// Held samples changed by label corrections since reset (look-back relabels).
+  [[nodiscard]] std::uint64_t corrected_samples() const noexcept { return corrected_samples_; }
 
  private:
+  struct CandidatePoint {
+    std::int16_t candidate = -1;
+    std::int16_t point = -1;
+    Vec3f pos_mm = Vec3f::Zero();
+  };
+  void apply_corrections() noexcept;
+  void apply_late(std::size_t m, std::size_t candidate, std::size_t frames_back) noexcept;
+  void apply_exchange(std::size_t a, std::size_t b) noexcept;
   void close_gaps(std::size_t slot) noexcept;
   void emit(MarkerFrame& out) noexcept;
   [[nodiscard]] std::size_t slot_back(std::size_t k) const noexcept {
@@ -51,6 +67,13 @@ class LaggedEngine {
   std::array<std::array<std::int16_t, kMaxMarkers>, kSlots> points_{};
   std::array<std::int16_t, kMaxMarkers> emitted_points_{};
   std::array<std::uint8_t, kMaxMarkers> skip_blend_{};
+  // Candidate-track points of each held frame (what a late identification labels back).
+  std::array<FixedVector<CandidatePoint, kMaxPoints>, kSlots> cand_points_{};
+  // This frame's late identifications: frames labeled back and the sample they replaced at the
+  // oldest of them (the prediction the gap before it is corrected from).
+  std::array<std::uint16_t, kMaxMarkers> late_back_{};
+  std::array<MarkerSample, kMaxMarkers> late_replaced_{};
+  std::uint64_t corrected_samples_ = 0;
   std::size_t head_ = 0;   // slot of the newest frame
   std::size_t count_ = 0;  // frames held
 };

@@ -134,6 +134,12 @@ struct SimResult {
   double short_gap_rmse_mm = 0.0;
   std::size_t lag_short_gap_n = 0;
   double lag_short_gap_rmse_mm = 0.0;
+  // Identification of the lag-N output (look-back corrections applied), when a lag is set.
+  double lag_accuracy = 0.0;
+  std::size_t lag_wrong = 0;
+  std::size_t lag_unlabeled = 0;
+  double lag_ghost_leakage = 0.0;
+  std::size_t lag_long_swaps = 0;
   std::size_t pred_rigid = 0;
   std::size_t pred_neighbours = 0;
   std::size_t pred_constraints = 0;
