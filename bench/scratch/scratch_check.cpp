@@ -5,6 +5,7 @@
 // spent and the wall time. The numbers in docs/ENGINE.md come from this program.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <memory>
@@ -73,6 +74,28 @@ int main(int argc, char** argv) {
         shuffled[i] = pts[perm[i]];
         shuffled_truth[i] = truth[perm[i]];
       }
+      // How many of the model's constraints the true labeling itself breaks (tolerance as the
+      // identifier's): a model learned in another posture may not hold.
+      std::vector<int> pos_of(model.marker_count, -1);
+      for (std::size_t i = 0; i < truth.size(); ++i) {
+        pos_of[static_cast<std::size_t>(truth[i])] = static_cast<int>(i);
+      }
+      int checked = 0;
+      int broken = 0;
+      for (const core::engine::DistanceConstraint& c : model.constraints) {
+        const int pa = pos_of[c.a];
+        const int pb = pos_of[c.b];
+        if (pa < 0 || pb < 0) {
+          continue;
+        }
+        ++checked;
+        const float tol = sp.margin_std * std::sqrt(c.std_mm * c.std_mm +
+                                                    2.0F * model.noise_mm * model.noise_mm) +
+                          sp.tol_mm;
+        const float d =
+            (pts[static_cast<std::size_t>(pa)] - pts[static_cast<std::size_t>(pb)]).norm();
+        broken += std::fabs(d - c.mean_mm) > tol ? 1 : 0;
+      }
       std::vector<std::int16_t> pom(model.marker_count, -1);
       const auto t0 = std::chrono::steady_clock::now();
       const core::engine::ScratchResult res = id->identify(
@@ -86,9 +109,11 @@ int main(int argc, char** argv) {
           (shuffled_truth[static_cast<std::size_t>(pom[m])] == static_cast<int>(m) ? ok : wrong)++;
         }
       }
-      std::printf("frame %zu: points %zu labeled %d correct %d wrong %d work %u time %.1f ms%s\n",
-                  f, pts.size(), res.labeled, ok, wrong, res.work, ms,
-                  res.budget_exhausted ? " (budget exhausted)" : "");
+      std::printf(
+          "frame %zu: points %zu labeled %d correct %d wrong %d work %u time %.1f ms%s; the true "
+          "labeling breaks %d of %d constraints\n",
+          f, pts.size(), res.labeled, ok, wrong, res.work, ms,
+          res.budget_exhausted ? " (budget exhausted)" : "", broken, checked);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "gapless_scratch_check: %s\n", e.what());
