@@ -64,7 +64,8 @@ Status Engine::configure(const MarkerModel& model, const EngineConfig& config) n
       config.avg_velocity_n >= dsp::kMaxPredictorHistory || !(config.gate_min_mm > 0.0F) ||
       config.gate_max_mm < config.gate_min_mm || config.confirm_frames < 1 ||
       config.candidate_max_age < config.confirm_frames || !(config.gate_sigma > 0.0F) ||
-      !(config.max_speed_mm_per_s > 0.0F)) {
+      !(config.max_speed_mm_per_s > 0.0F) || config.scratch_budget == 0 ||
+      config.candidate_budget == 0) {
     return Status::kInvalidArgument;
   }
   model_ = model;
@@ -976,7 +977,7 @@ void Engine::identify_candidates() noexcept {
     if (any) {
       std::array<std::int16_t, kMaxMarkers> pom{};
       (void)scratch_.identify(anchor.data(), anchored.data(), cpos.data(), nc, false,
-                              config_.scratch_budget, pom.data());
+                              config_.candidate_budget, pom.data());
       for (std::size_t m = 0; m < n; ++m) {
         if (pom[m] < 0) {
           continue;

@@ -712,6 +712,12 @@ TEST_CASE("configure rejects bad configurations", "[engine]") {
   c = config200();
   c.gate_max_mm = 1.0F;
   CHECK(e->configure(model, c) == core::Status::kInvalidArgument);
+  c = config200();
+  c.candidate_budget = 0;
+  CHECK(e->configure(model, c) == core::Status::kInvalidArgument);
+  c = config200();
+  c.scratch_budget = 0;
+  CHECK(e->configure(model, c) == core::Status::kInvalidArgument);
   core::engine::MarkerModel empty;
   CHECK(e->configure(empty, config200()) == core::Status::kInvalidArgument);
   core::MarkerFrame out;

@@ -135,8 +135,12 @@ struct EngineConfig {
   float provisional_max_r2 = 0.5F;
   /// A point farther than this from every measured marker is a ghost (0 = from the model).
   float far_ghost_mm = 0.0F;
-  /// Work budget of one identification search (distance checks).
+  /// Work budget of one identification from scratch (distance checks; start-up, total loss).
   std::uint32_t scratch_budget = 10000000;
+  /// Work budget of the per-frame identification of candidate tracks against the measured
+  /// markers (anchored: far cheaper; on the real recordings 5e4 gave the same labels as 1e7).
+  /// Bounds the step: about 1 ms of search on the host at the default.
+  std::uint32_t candidate_budget = 200000;
   /// Health: degraded when at least this share of markers is filled or missing.
   float degraded_share = 0.25F;
 };
