@@ -164,31 +164,181 @@ void Kalman3::reset(const Vec3f& pos_mm, const Vec3f& vel_mm_per_s) noexcept {
   x_.row(1) = vel_mm_per_s.cast<double>().transpose() * static_cast<double>(params_.dt_s);
 }
 
+namespace {
+
+// The filter's hot path (the engine runs predict() and update() for every track every frame)
+// on the n x n block that is in use, with the structure of F and of I - K H written out.
+// Bit-for-bit what the dense 4x4 Eigen products compute: without vectorisation Eigen sums a
+// 4-term inner product as (t0 + t1) + (t2 + t3), and every term dropped here is a product
+// with an exact zero of F, of I - K H or of the zero-padded states (adding +-0 leaves a
+// nonzero sum unchanged; only the sign of an exact zero may differ). Multiplications by the
+// exact ones of F and of the identity are left out (exact). Tested against the dense form.
+
+/// (t0 + t1) + (t2 + t3) over the terms k in [lo, hi) (the others are zero).
+template <int Lo, int Hi>
+double tree_sum(const double (&t)[kMaxKalmanStates]) noexcept {
+  constexpr bool k0 = Lo <= 0 && 0 < Hi;
+  constexpr bool k1 = Lo <= 1 && 1 < Hi;
+  constexpr bool k2 = Lo <= 2 && 2 < Hi;
+  constexpr bool k3 = Lo <= 3 && 3 < Hi;
+  double left = 0.0;
+  if constexpr (k0 && k1) {
+    left = t[0] + t[1];
+  } else if constexpr (k0) {
+    left = t[0];
+  } else if constexpr (k1) {
+    left = t[1];
+  }
+  double right = 0.0;
+  if constexpr (k2 && k3) {
+    right = t[2] + t[3];
+  } else if constexpr (k2) {
+    right = t[2];
+  } else if constexpr (k3) {
+    right = t[3];
+  }
+  if constexpr ((k0 || k1) && (k2 || k3)) {
+    return left + right;
+  } else if constexpr (k0 || k1) {
+    return left;
+  } else {
+    return right;
+  }
+}
+
+/// Row I of F v for a column v of n states: sum over k in [I, N) of F(I, k) v(k).
+template <int N, int I>
+double f_row(const KalmanMatrix& f, const double (&v)[kMaxKalmanStates]) noexcept {
+  double t[kMaxKalmanStates] = {};
+  t[I] = v[I];  // F(i, i) = 1 exactly
+  for (int k = I + 1; k < N; ++k) {
+    t[k] = f(I, k) * v[k];
+  }
+  return tree_sum<I, N>(t);
+}
+
+template <int N>
+void apply_f(const KalmanMatrix& f, const double (&v)[kMaxKalmanStates],
+             double (&out)[kMaxKalmanStates]) noexcept {
+  out[0] = f_row<N, 0>(f, v);
+  out[1] = f_row<N, 1>(f, v);
+  if constexpr (N > 2) {
+    out[2] = f_row<N, 2>(f, v);
+  }
+  if constexpr (N > 3) {
+    out[3] = f_row<N, 3>(f, v);
+  }
+}
+
+/// x = F x, P = (F P) F' + Q on the leading N states.
+template <int N>
+void predict_n(const KalmanModel& m, KalmanState& x, KalmanMatrix& p) noexcept {
+  double v[kMaxKalmanStates] = {};
+  double o[kMaxKalmanStates] = {};
+  for (int c = 0; c < 3; ++c) {
+    for (int k = 0; k < N; ++k) {
+      v[k] = x(k, c);
+    }
+    apply_f<N>(m.F, v, o);
+    for (int k = 0; k < N; ++k) {
+      x(k, c) = o[k];
+    }
+  }
+  // fp = F P column by column; then row i of fp F' is F applied to row i of fp.
+  double fp[kMaxKalmanStates][kMaxKalmanStates] = {};  // fp[i][j]
+  for (int j = 0; j < N; ++j) {
+    for (int k = 0; k < N; ++k) {
+      v[k] = p(k, j);
+    }
+    apply_f<N>(m.F, v, o);
+    for (int i = 0; i < N; ++i) {
+      fp[i][j] = o[i];
+    }
+  }
+  for (int i = 0; i < N; ++i) {
+    apply_f<N>(m.F, fp[i], o);
+    for (int j = 0; j < N; ++j) {
+      p(i, j) = o[j] + m.Q(i, j);
+    }
+  }
+}
+
+/// Joseph-form update of the leading N states: A = I - K H is the identity but for column 0
+/// (1 - k0, -k1, ...), so row 0 of A P is (1 - k0) P(0, .) and row i > 0 is -k_i P(0, .) +
+/// P(i, .); likewise for (A P) A'. Then P = (A P) A' + (K K') r^2.
+template <int N>
+void joseph_n(const double (&k)[kMaxKalmanStates], double r2, KalmanMatrix& p) noexcept {
+  double a0[kMaxKalmanStates] = {};  // column 0 of A
+  a0[0] = 1.0 - k[0];
+  for (int i = 1; i < N; ++i) {
+    a0[i] = 0.0 - k[i];
+  }
+  double ap[kMaxKalmanStates][kMaxKalmanStates] = {};
+  for (int j = 0; j < N; ++j) {
+    ap[0][j] = a0[0] * p(0, j);
+    for (int i = 1; i < N; ++i) {
+      ap[i][j] = a0[i] * p(0, j) + p(i, j);
+    }
+  }
+  for (int i = 0; i < N; ++i) {
+    p(i, 0) = ap[i][0] * a0[0] + (k[i] * k[0]) * r2;
+    for (int j = 1; j < N; ++j) {
+      p(i, j) = (ap[i][0] * a0[j] + ap[i][j]) + (k[i] * k[j]) * r2;
+    }
+  }
+}
+
+}  // namespace
+
 void Kalman3::predict() noexcept {
   if (!ready_) {
     return;
   }
-  x_ = model_.F * x_;
-  const KalmanMatrix fp = model_.F * P_;
-  P_ = fp * model_.F.transpose() + model_.Q;
+  switch (model_.n) {
+    case 2:
+      predict_n<2>(model_, x_, P_);
+      break;
+    case 3:
+      predict_n<3>(model_, x_, P_);
+      break;
+    default:
+      predict_n<4>(model_, x_, P_);
+      break;
+  }
 }
 
 void Kalman3::update(const Vec3f& z_mm) noexcept {
   if (!ready_) {
     return;
   }
+  const int n = model_.n;
   const double s = P_(0, 0) + model_.r2;
-  const Eigen::Matrix<double, kMaxKalmanStates, 1> k = P_.col(0) / s;
-  const Eigen::Matrix<double, 1, 3> innov = z_mm.cast<double>().transpose() - x_.row(0);
-  x_ += k * innov;
+  double k[kMaxKalmanStates] = {};
+  for (int i = 0; i < n; ++i) {
+    k[i] = P_(i, 0) / s;
+  }
+  double innov[3] = {};
+  for (int c = 0; c < 3; ++c) {
+    innov[c] = static_cast<double>(z_mm(c)) - x_(0, c);
+    for (int i = 0; i < n; ++i) {
+      x_(i, c) += k[i] * innov[c];
+    }
+  }
   // Joseph form: keeps P symmetric positive definite where the short form loses the small
   // high-derivative entries of the jerk model to cancellation.
-  KalmanMatrix ikh = KalmanMatrix::Identity();
-  ikh.col(0) -= k;
-  const KalmanMatrix ip = ikh * P_;
-  const KalmanMatrix krk = (k * k.transpose()) * model_.r2;
-  P_ = ip * ikh.transpose() + krk;
-  innovation_mm_ = innov.transpose().cast<float>();
+  switch (n) {
+    case 2:
+      joseph_n<2>(k, model_.r2, P_);
+      break;
+    case 3:
+      joseph_n<3>(k, model_.r2, P_);
+      break;
+    default:
+      joseph_n<4>(k, model_.r2, P_);
+      break;
+  }
+  innovation_mm_ = Vec3f(static_cast<float>(innov[0]), static_cast<float>(innov[1]),
+                         static_cast<float>(innov[2]));
   innovation_var_ = s;
   frames_missing_ = 0;
 }

@@ -2,7 +2,9 @@
 // constant-velocity, constant-acceleration or constant-jerk model (the study's orders 2, 3, 4).
 // Callers: the real-time engine (per marker: smoothing, prediction while hidden, gating), the
 // fixed-lag and whole-segment RTS smoothers (rts.hpp), the predictors (predict.hpp), host tools.
-// Cost: O(1) per frame, a handful of fixed 4x4 double products (no heap, no exceptions).
+// Cost: O(1) per frame: predict() and update() work on the used m x m block with the structure of
+// F and of the Joseph form written out (bit-for-bit the dense 4x4 products; no heap, no
+// exceptions).
 // Units: positions mm, velocity mm/s, acceleration mm/s^2, jerk mm/s^3, time s.
 //
 // Model, per coordinate, state s = [p, p', p'', p'''] truncated to `order` entries: the highest
