@@ -231,8 +231,12 @@ void Engine::step(const PointFrame& in, MarkerFrame& out) noexcept {
     identify_from_scratch();
   }
   nrows = 0;
+  // The points the markers hold when the hidden ones are predicted (see the recomputation
+  // below).
+  std::array<std::int16_t, kMaxMarkers> point_at_prediction;
   for (std::size_t m = 0; m < model_.marker_count; ++m) {
     Track& t = tracks_[m];
+    point_at_prediction[m] = static_cast<std::int16_t>(t.point);
     if (t.point >= 0 || t.state == TrackState::kUnseen) {
       continue;
     }
@@ -246,10 +250,33 @@ void Engine::step(const PointFrame& in, MarkerFrame& out) noexcept {
   check_consistency();
   handle_leftovers();
   // Hidden markers whose prediction came before pass 2 may now have better sources (members
-  // identified late); recompute for the output.
+  // identified late); recompute for the output. A prediction depends on the marker's own
+  // track and on which points its cluster members and constraint neighbours hold: when none
+  // of those changed since, recomputing gives the same result (a rigid fit each: the cost of
+  // frames with many hidden markers).
+  const auto inputs_unchanged = [&](std::size_t m) {
+    if (point_at_prediction[m] >= 0) {
+      return false;  // measured then (dropped since): not predicted yet
+    }
+    const int c = cluster_of_[m];
+    if (c >= 0) {
+      for (const MarkerIndex o : model_.clusters[static_cast<std::size_t>(c)].members) {
+        if (tracks_[o].point != point_at_prediction[o]) {
+          return false;
+        }
+      }
+    }
+    for (const Neighbor& nb : adj_[m]) {
+      if (tracks_[nb.other].point != point_at_prediction[nb.other]) {
+        return false;
+      }
+    }
+    return true;
+  };
   for (std::size_t m = 0; m < model_.marker_count; ++m) {
     Track& t = tracks_[m];
-    if (t.point < 0 && t.state != TrackState::kUnseen && t.state != TrackState::kLost) {
+    if (t.point < 0 && t.state != TrackState::kUnseen && t.state != TrackState::kLost &&
+        !inputs_unchanged(m)) {
       best_prediction(m);
     }
   }
@@ -497,16 +524,17 @@ void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_p
   // Candidate points per marker from a sweep over the points sorted by x (only the slab
   // [x - gate, x + gate] is examined), plus the point that keeps its source id (binary search
   // over the points sorted by id): O((M + P) log P + edges) instead of O(M P).
+  // The sort keys by column, read once (the comparisons dominate the sorts).
+  std::array<float, kMaxPoints> key_x;
+  std::array<std::uint32_t, kMaxPoints> key_sid;
   for (std::size_t c = 0; c < ncols; ++c) {
     xorder_[c] = static_cast<std::int16_t>(c);
     sorder_[c] = static_cast<std::int16_t>(c);
+    key_x[c] = pts_[static_cast<std::size_t>(free_cols_[c])].x();
+    key_sid[c] = sids_[static_cast<std::size_t>(free_cols_[c])];
   }
-  const auto col_x = [this](std::int16_t c) {
-    return pts_[static_cast<std::size_t>(free_cols_[static_cast<std::size_t>(c)])].x();
-  };
-  const auto col_sid = [this](std::int16_t c) {
-    return sids_[static_cast<std::size_t>(free_cols_[static_cast<std::size_t>(c)])];
-  };
+  const auto col_x = [&key_x](std::int16_t c) { return key_x[static_cast<std::size_t>(c)]; };
+  const auto col_sid = [&key_sid](std::int16_t c) { return key_sid[static_cast<std::size_t>(c)]; };
   std::sort(xorder_.begin(), xorder_.begin() + static_cast<std::ptrdiff_t>(ncols),
             [&](std::int16_t l, std::int16_t r) { return col_x(l) < col_x(r); });
   std::sort(sorder_.begin(), sorder_.begin() + static_cast<std::ptrdiff_t>(ncols),
