@@ -339,6 +339,35 @@ void Engine::own_prediction(Track& t, int advance) noexcept {
 
 void Engine::best_prediction(std::size_t m) noexcept {
   Track& t = tracks_[m];
+  if (t.since_meas == advance_) {
+    // Measured in the previous frame: the rigid and neighbour snapshots of that frame (the
+    // members and neighbours measured then, where they were), taken now rather than every
+    // frame for every measured marker. Before this frame's update a track measured in the same
+    // frame as this one has the same since_meas and its last_meas_mm is its point of then.
+    const auto same_frame = [&](std::size_t o) {
+      return tracks_[o].state != TrackState::kUnseen && tracks_[o].since_meas == t.since_meas;
+    };
+    t.nsnap_mask = 0;
+    for (std::size_t k = 0; k < adj_[m].size(); ++k) {
+      const std::size_t o = adj_[m][k].other;
+      if (same_frame(o)) {
+        t.nsnap_mm[k] = tracks_[o].last_meas_mm;
+        t.nsnap_mask |= 1U << k;
+      }
+    }
+    const int c = cluster_of_[m];
+    if (c >= 0) {
+      const Cluster& cl = model_.clusters[static_cast<std::size_t>(c)];
+      t.snap_mask = 0;
+      for (std::size_t i = 0; i < cl.members.size(); ++i) {
+        const std::size_t o = cl.members[i];
+        if (same_frame(o)) {
+          t.snap_mm[i] = tracks_[o].last_meas_mm;
+          t.snap_mask |= 1U << i;
+        }
+      }
+    }
+  }
   if (!t.avp.frozen() && t.avp.size() > 0) {
     (void)t.avp.freeze();
   }
@@ -539,9 +568,13 @@ void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_p
             [&](std::int16_t l, std::int16_t r) { return col_x(l) < col_x(r); });
   std::sort(sorder_.begin(), sorder_.begin() + static_cast<std::ptrdiff_t>(ncols),
             [&](std::int16_t l, std::int16_t r) { return col_sid(l) < col_sid(r); });
-  std::fill(dist_.begin(), dist_.begin() + static_cast<std::ptrdiff_t>(nrows * ncols), kNoEdge);
+  // The gated edges row by row (row r: [row_edge_[r], row_edge_[r + 1]), column edge_col_,
+  // cost dist_): a dense rows x columns matrix would be mostly kNoEdge, filled every frame.
+  std::size_t nedges = 0;
   const auto add_edge = [&](std::size_t r, std::size_t c, float cost) {
-    dist_[r * ncols + c] = cost;
+    edge_col_[nedges] = static_cast<std::int16_t>(c);
+    dist_[nedges] = cost;
+    ++nedges;
     const std::size_t ra = find(r);
     const std::size_t rb = find(nrows + c);
     if (ra != rb) {
@@ -549,6 +582,7 @@ void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_p
     }
   };
   for (std::size_t r = 0; r < nrows; ++r) {
+    row_edge_[r] = static_cast<std::int32_t>(nedges);
     const Track& t = tracks_[static_cast<std::size_t>(rows[r])];
     const float g = t.gate_mm;
     const float g2 = g * g;
@@ -579,7 +613,11 @@ void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_p
       continue;
     }
     const auto c = static_cast<std::size_t>(*it);
-    if (dist_[r * ncols + c] < kNoEdge) {
+    bool in_gate = false;
+    for (std::size_t e = static_cast<std::size_t>(row_edge_[r]); e < nedges; ++e) {
+      in_gate = in_gate || static_cast<std::size_t>(edge_col_[e]) == c;
+    }
+    if (in_gate) {
       continue;  // inside the gate: done above
     }
     const float d2 = (pts_[static_cast<std::size_t>(free_cols_[c])] - t.pred_mm).squaredNorm();
@@ -588,6 +626,7 @@ void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_p
       add_edge(r, c, 0.99F - config_.source_id_bonus);
     }
   }
+  row_edge_[nrows] = static_cast<std::int32_t>(nedges);
   // Components as linked lists of their rows and columns (one pass over the nodes), solved
   // separately; most are one marker and its point, taken directly.
   for (std::size_t k = 0; k < nodes; ++k) {
@@ -616,21 +655,26 @@ void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_p
     }
     for (std::int16_t c = comp_head_col_[root]; c >= 0;
          c = comp_next_[nrows + static_cast<std::size_t>(c)]) {
+      col_local_[static_cast<std::size_t>(c)] = static_cast<std::int16_t>(cc);
       comp_cols_[cc++] = c;
     }
     if (cr == 1 && cc == 1) {
       const auto r = static_cast<std::size_t>(comp_rows_[0]);
       const auto c = static_cast<std::size_t>(comp_cols_[0]);
-      if (dist_[r * ncols + c] < 1.0F) {
+      // Every edge of the row goes to this one column (and there is one, or no component).
+      if (dist_[static_cast<std::size_t>(row_edge_[r])] < 1.0F) {
         assign(static_cast<std::size_t>(rows[r]), free_cols_[c],
                sids_[static_cast<std::size_t>(free_cols_[c])]);
       }
       continue;
     }
+    std::fill(cost_.begin(), cost_.begin() + static_cast<std::ptrdiff_t>(cr * cc), kNoEdge);
     for (std::size_t i = 0; i < cr; ++i) {
-      for (std::size_t j = 0; j < cc; ++j) {
-        cost_[i * cc + j] = dist_[static_cast<std::size_t>(comp_rows_[i]) * ncols +
-                                  static_cast<std::size_t>(comp_cols_[j])];
+      const auto r = static_cast<std::size_t>(comp_rows_[i]);
+      for (auto e = static_cast<std::size_t>(row_edge_[r]);
+           e < static_cast<std::size_t>(row_edge_[r + 1]); ++e) {
+        const auto j = static_cast<std::size_t>(col_local_[static_cast<std::size_t>(edge_col_[e])]);
+        cost_[i * cc + j] = dist_[e];
       }
     }
     (void)solver_.solve(cost_.data(), cr, cc, 1.0F, row_to_col_.data());
@@ -1200,26 +1244,7 @@ void Engine::update_tracks() noexcept {
       t.since_meas = 0;
       t.since_acquired = (fresh || t.gap_before > 0) ? 0 : t.since_acquired + 1;
       t.run = (fresh || t.gap_before > 0) ? 1 : t.run + 1;
-      t.nsnap_mask = 0;
-      for (std::size_t k = 0; k < adj_[m].size(); ++k) {
-        const int q = tracks_[adj_[m][k].other].point;
-        if (q >= 0) {
-          t.nsnap_mm[k] = pts_[static_cast<std::size_t>(q)];
-          t.nsnap_mask |= 1U << k;
-        }
-      }
-      const int c = cluster_of_[m];
-      if (c >= 0) {
-        const Cluster& cl = model_.clusters[static_cast<std::size_t>(c)];
-        t.snap_mask = 0;
-        for (std::size_t i = 0; i < cl.members.size(); ++i) {
-          const int q = tracks_[cl.members[i]].point;
-          if (q >= 0) {
-            t.snap_mm[i] = pts_[static_cast<std::size_t>(q)];
-            t.snap_mask |= 1U << i;
-          }
-        }
-      }
+      // The snapshots of this frame are taken when the marker goes missing (best_prediction).
       continue;
     }
     if (t.state == TrackState::kUnseen) {

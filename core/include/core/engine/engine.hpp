@@ -295,7 +295,10 @@ class Engine {
   std::array<std::int16_t, kMaxMarkers> comp_rows_{};
   std::array<std::int16_t, kMaxPoints> comp_cols_{};
   std::array<std::int16_t, kMaxMarkers> row_to_col_{};
-  std::array<float, kMaxAssignRows * kMaxAssignCols> dist_{};
+  std::array<float, kMaxAssignRows * kMaxAssignCols> dist_{};  // edge costs
+  std::array<std::int16_t, kMaxAssignRows * kMaxAssignCols> edge_col_{};
+  std::array<std::int32_t, kMaxAssignRows + 1> row_edge_{};
+  std::array<std::int16_t, kMaxPoints> col_local_{};
   std::array<float, kMaxAssignRows * kMaxAssignCols> cost_{};
   std::array<std::int16_t, kMaxPoints> free_cols_{};
   int advance_ = 1;
