@@ -62,12 +62,25 @@ RigidFitResult fit_rigid(const Vec3f* reference_mm, const Vec3f* observed_mm, st
     }
   }
   // Eigenvalues ascending: [1] is the spread across the best line through the reference members.
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter, Eigen::EigenvaluesOnly);
-  const double across = eig.eigenvalues()(1) / static_cast<double>(k);
+  // The check needs the eigen solver only near the threshold: with l0 <= l1 <= l2 >= 0,
+  // minors = l0 l1 + l0 l2 + l1 l2 (the sum of the principal 2x2 minors) <= 3 l1 l2 <=
+  // 3 l1 trace, so l1 >= minors / (3 trace). When that bound clears the threshold by far more than
+  // the rounding of the minors and of the solver (relative 1e-9 of the trace against ~1e-15), the
+  // solver would pass too: same decision, no iterative solve (most fits of a well-spread cluster).
   const double min_spread = static_cast<double>(params.min_spread_mm);
-  if (!(across >= min_spread * min_spread)) {
-    r.status = RigidFitStatus::kDegenerate;
-    return r;
+  const double kd = static_cast<double>(k);
+  const double trace = scatter(0, 0) + scatter(1, 1) + scatter(2, 2);
+  const double minors = (scatter(0, 0) * scatter(1, 1) - scatter(0, 1) * scatter(0, 1)) +
+                        (scatter(0, 0) * scatter(2, 2) - scatter(0, 2) * scatter(0, 2)) +
+                        (scatter(1, 1) * scatter(2, 2) - scatter(1, 2) * scatter(1, 2));
+  const bool spread_clear = minors > 3.0 * trace * (kd * min_spread * min_spread + 1e-9 * trace);
+  if (!spread_clear) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter, Eigen::EigenvaluesOnly);
+    const double across = eig.eigenvalues()(1) / kd;
+    if (!(across >= min_spread * min_spread)) {
+      r.status = RigidFitStatus::kDegenerate;
+      return r;
+    }
   }
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Eigen::Matrix3d u = svd.matrixU();

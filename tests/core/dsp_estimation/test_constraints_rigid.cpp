@@ -1,4 +1,5 @@
 // Distance-constraint correction and rigid cluster fit.
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -196,4 +197,51 @@ TEST_CASE("rigid fit reports too few and collinear members") {
   (void)shorter.pop_back();
   CHECK(fit_rigid(ref, shorter, 0x7U).status == RigidFitStatus::kTooFewPoints);
   CHECK(std::string_view(to_string(RigidFitStatus::kDegenerate)) == "degenerate");
+}
+
+TEST_CASE("rigid fit's collinearity decision equals the eigenvalue test, near the threshold too") {
+  // fit_rigid skips the eigen solver when a bound on the middle eigenvalue clears the threshold;
+  // the decision must stay the solver's: compare with it on clusters from well spread to exactly
+  // collinear, with spreads around min_spread_mm.
+  std::uint32_t st = 12345U;
+  auto uni = [&]() {
+    st = st * 1664525U + 1013904223U;
+    return static_cast<float>(st >> 8) / 16777216.0F - 0.5F;
+  };
+  const float spreads[] = {0.0F, 1e-3F, 0.3F, 0.9F, 0.999F, 1.0F, 1.001F, 1.1F, 2.0F, 20.0F};
+  int degenerate = 0;
+  int ok = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const float spread = spreads[trial % 10];
+    const std::size_t n = 3 + static_cast<std::size_t>(trial % 4);
+    Vec3f ref[8];
+    Vec3f obs[8];
+    const Vec3f dir = Vec3f(uni(), uni(), uni()).normalized();
+    const Vec3f side = dir.cross(Vec3f(uni(), uni(), uni())).normalized();
+    for (std::size_t i = 0; i < n; ++i) {
+      // Along a line, off it by about `spread` (sign alternating so the RMS is near it).
+      const float off = (i % 2 == 0 ? 1.0F : -1.0F) * spread * (1.0F + 0.2F * uni());
+      ref[i] = Vec3f(100.0F, -40.0F, 900.0F) + 200.0F * uni() * dir + off * side;
+      obs[i] = ref[i] + Vec3f(5.0F, 1.0F, -3.0F);
+    }
+    const std::uint32_t mask = (1U << n) - 1U;
+    const RigidFitResult f = fit_rigid(ref, obs, n, mask);
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      c += ref[i].cast<double>();
+    }
+    c /= static_cast<double>(n);
+    Eigen::Matrix3d s = Eigen::Matrix3d::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d a = ref[i].cast<double>() - c;
+      s += a * a.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(s, Eigen::EigenvaluesOnly);
+    const bool expect_degenerate = !(eig.eigenvalues()(1) / static_cast<double>(n) >= 1.0);
+    CHECK((f.status == RigidFitStatus::kDegenerate) == expect_degenerate);
+    degenerate += expect_degenerate ? 1 : 0;
+    ok += f.status == RigidFitStatus::kOk ? 1 : 0;
+  }
+  CHECK(degenerate > 50);  // both sides of the threshold were exercised
+  CHECK(ok > 50);
 }
