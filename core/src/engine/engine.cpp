@@ -551,23 +551,42 @@ void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_p
     return x;
   };
   // Candidate points per marker from a sweep over the points sorted by x (only the slab
-  // [x - gate, x + gate] is examined), plus the point that keeps its source id (binary search
-  // over the points sorted by id): O((M + P) log P + edges) instead of O(M P).
-  // The sort keys by column, read once (the comparisons dominate the sorts).
-  std::array<float, kMaxPoints> key_x;
-  std::array<std::uint32_t, kMaxPoints> key_sid;
+  // [x - gate, x + gate] is examined), plus the point that keeps its source id (a hash table
+  // from id to the first free column with it): O(M log P + P log P + edges) instead of O(M P).
+  struct XKey {
+    float x;
+    std::int16_t col;
+  };
+  std::array<XKey, kMaxPoints> by_x;
   for (std::size_t c = 0; c < ncols; ++c) {
-    xorder_[c] = static_cast<std::int16_t>(c);
-    sorder_[c] = static_cast<std::int16_t>(c);
-    key_x[c] = pts_[static_cast<std::size_t>(free_cols_[c])].x();
-    key_sid[c] = sids_[static_cast<std::size_t>(free_cols_[c])];
+    by_x[c] = XKey{pts_[static_cast<std::size_t>(free_cols_[c])].x(), static_cast<std::int16_t>(c)};
   }
-  const auto col_x = [&key_x](std::int16_t c) { return key_x[static_cast<std::size_t>(c)]; };
-  const auto col_sid = [&key_sid](std::int16_t c) { return key_sid[static_cast<std::size_t>(c)]; };
-  std::sort(xorder_.begin(), xorder_.begin() + static_cast<std::ptrdiff_t>(ncols),
-            [&](std::int16_t l, std::int16_t r) { return col_x(l) < col_x(r); });
-  std::sort(sorder_.begin(), sorder_.begin() + static_cast<std::ptrdiff_t>(ncols),
-            [&](std::int16_t l, std::int16_t r) { return col_sid(l) < col_sid(r); });
+  std::sort(by_x.begin(), by_x.begin() + static_cast<std::ptrdiff_t>(ncols),
+            [](const XKey& l, const XKey& r) { return l.x < r.x; });
+  // Open addressing, twice the columns: with ids repeated among the free points the lowest
+  // column wins.
+  constexpr std::size_t kSidSlots = 2 * kMaxPoints;
+  constexpr int kSidShift = 32 - std::countr_zero(kSidSlots);
+  std::array<std::int16_t, kSidSlots> sid_col;
+  sid_col.fill(-1);
+  const auto sid_slot = [](std::uint32_t sid) {
+    return static_cast<std::size_t>((sid * 2654435761U) >> kSidShift);
+  };
+  for (std::size_t c = 0; c < ncols; ++c) {
+    const std::uint32_t sid = sids_[static_cast<std::size_t>(free_cols_[c])];
+    if (sid == 0) {
+      continue;  // never looked up
+    }
+    std::size_t h = sid_slot(sid);
+    while (sid_col[h] >= 0 &&
+           sids_[static_cast<std::size_t>(free_cols_[static_cast<std::size_t>(sid_col[h])])] !=
+               sid) {
+      h = (h + 1) & (kSidSlots - 1);
+    }
+    if (sid_col[h] < 0) {
+      sid_col[h] = static_cast<std::int16_t>(c);
+    }
+  }
   // The gated edges row by row (row r: [row_edge_[r], row_edge_[r + 1]), column edge_col_,
   // cost dist_): a dense rows x columns matrix would be mostly kNoEdge, filled every frame.
   std::size_t nedges = 0;
@@ -588,12 +607,16 @@ void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_p
     const float g2 = g * g;
     const float x0 = t.pred_mm.x() - g;
     const float x1 = t.pred_mm.x() + g;
-    std::size_t k = static_cast<std::size_t>(
-        std::lower_bound(xorder_.begin(), xorder_.begin() + static_cast<std::ptrdiff_t>(ncols), x0,
-                         [&](std::int16_t c, float x) { return col_x(c) < x; }) -
-        xorder_.begin());
-    for (; k < ncols && col_x(xorder_[k]) <= x1; ++k) {
-      const auto c = static_cast<std::size_t>(xorder_[k]);
+    // First key >= x0 (std::lower_bound, without its unpredictable branches).
+    const XKey* base = by_x.data();
+    for (std::size_t len = ncols; len > 1;) {
+      const std::size_t half = len / 2;
+      base = base[half].x < x0 ? base + half : base;
+      len -= half;
+    }
+    std::size_t k = static_cast<std::size_t>(base - by_x.data()) + (base->x < x0 ? 1U : 0U);
+    for (; k < ncols && by_x[k].x <= x1; ++k) {
+      const auto c = static_cast<std::size_t>(by_x[k].col);
       const auto p = static_cast<std::size_t>(free_cols_[c]);
       const float d2 = (pts_[p] - t.pred_mm).squaredNorm();
       if (d2 < g2) {
@@ -606,13 +629,16 @@ void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_p
     }
     // A point that keeps the marker's source id may lie outside the gate (a sudden
     // acceleration the prediction missed) as long as the motion is physically possible.
-    const auto it = std::lower_bound(
-        sorder_.begin(), sorder_.begin() + static_cast<std::ptrdiff_t>(ncols), t.source_id,
-        [&](std::int16_t c, std::uint32_t sid) { return col_sid(c) < sid; });
-    if (it == sorder_.begin() + static_cast<std::ptrdiff_t>(ncols) || col_sid(*it) != t.source_id) {
+    std::size_t h = sid_slot(t.source_id);
+    while (sid_col[h] >= 0 &&
+           sids_[static_cast<std::size_t>(free_cols_[static_cast<std::size_t>(sid_col[h])])] !=
+               t.source_id) {
+      h = (h + 1) & (kSidSlots - 1);
+    }
+    if (sid_col[h] < 0) {
       continue;
     }
-    const auto c = static_cast<std::size_t>(*it);
+    const auto c = static_cast<std::size_t>(sid_col[h]);
     bool in_gate = false;
     for (std::size_t e = static_cast<std::size_t>(row_edge_[r]); e < nedges; ++e) {
       in_gate = in_gate || static_cast<std::size_t>(edge_col_[e]) == c;

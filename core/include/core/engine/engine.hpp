@@ -289,8 +289,6 @@ class Engine {
   std::array<std::int16_t, kMaxMarkers + kMaxPoints> comp_head_row_{};
   std::array<std::int16_t, kMaxMarkers + kMaxPoints> comp_head_col_{};
   std::array<std::int16_t, kMaxMarkers + kMaxPoints> comp_next_{};
-  std::array<std::int16_t, kMaxPoints> xorder_{};  // free columns by x
-  std::array<std::int16_t, kMaxPoints> sorder_{};  // free columns by source id
   std::array<std::int16_t, kMaxMarkers> rows_{};
   std::array<std::int16_t, kMaxMarkers> comp_rows_{};
   std::array<std::int16_t, kMaxPoints> comp_cols_{};
