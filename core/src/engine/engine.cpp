@@ -54,6 +54,12 @@ constexpr float kCandidatePredGates = 2.0F;
 constexpr float kTightTolMm = 20.0F;
 // Growth of a neighbour fit's expected error with the time the marker has been hidden (mm/s).
 constexpr float kNeighbourDriftMmPerS = 100.0F;
+// Recent-distance test (check_consistency): a reference older than this tells nothing (s);
+// distances drift against it at this rate while the marker is hidden (mm/s); no second chance
+// for a point whose mean residual on the tight constraints exceeds this many times the limit.
+constexpr float kRecentMaxAgeS = 1.0F;
+constexpr float kRecentDriftMmPerS = 100.0F;
+constexpr float kRecentMaxR2Factor = 2.0F;
 
 }  // namespace
 
@@ -162,6 +168,8 @@ void Engine::reset() noexcept {
     t.had_output = false;
     t.snap_mask = 0;
     t.nsnap_mask = 0;
+    t.tsnap_mask = 0;
+    t.last_established = false;
     t.innov_ms_mm2 = 0.0F;
     t.since_acquired = 0;
     t.run = 0;
@@ -288,6 +296,7 @@ void Engine::time_update(int advance) noexcept {
   for (std::size_t m = 0; m < model_.marker_count; ++m) {
     Track& t = tracks_[m];
     t.point = -1;
+    t.clean = false;
     t.gap_before = 0;
     t.src = PredictionSource::kNone;
     if (t.state == TrackState::kUnseen) {
@@ -721,22 +730,56 @@ void Engine::assign(std::size_t m, int point, std::uint32_t /*sid*/) noexcept {
   fate_[static_cast<std::size_t>(point)] = PointFate::kAssigned;
 }
 
-float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked,
-                               float* mean_r2) const noexcept {
+float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked, float* mean_r2,
+                               bool recent) const noexcept {
   // Number of measured neighbours whose distance is outside the tolerance; optionally the
   // mean squared normalised residual ((d - mean) / tol)^2 over them.
   float bad = 0.0F;
   float r2 = 0.0F;
   int n = 0;
   int tight = 0;
-  for (const Neighbor& nb : adj_[m]) {
+  const Track& t = tracks_[m];
+  // The reference of the recent-distance test: the last measurement when it was established,
+  // else the trusted snapshot (the last established sight before the gap).
+  const Vec3f* ref = t.nsnap_mm.data();
+  Vec3f self = t.last_meas_mm;
+  std::uint32_t ref_mask = 0;
+  std::uint64_t age = 0;
+  if (recent && t.last_established) {
+    ref_mask = t.nsnap_mask;
+    age = static_cast<std::uint64_t>(std::max(t.since_meas, 0));
+  } else if (recent && t.tsnap_mask != 0U && last_frame_number_ >= t.tsnap_frame) {
+    ref = t.tsnap_mm.data();
+    self = t.tsnap_self_mm;
+    ref_mask = t.tsnap_mask;
+    age = last_frame_number_ - t.tsnap_frame;
+  }
+  if (static_cast<float>(age) > kRecentMaxAgeS * config_.rate_hz) {
+    ref_mask = 0;  // too old to tell anything
+  }
+  // Skin markers drift against each other while one is hidden (as in the neighbour fit); the
+  // recent tolerance never exceeds twice the model's.
+  const float drift_mm = kRecentDriftMmPerS * static_cast<float>(age) / config_.rate_hz;
+  // Against a recent distance only the noise of the four points counts, not the spread of
+  // the distance over the model's poses.
+  const float recent_tol_mm =
+      config_.constraint_margin_std * 2.0F * model_.noise_mm + config_.constraint_tol_mm;
+  for (std::size_t k = 0; k < adj_[m].size(); ++k) {
+    const Neighbor& nb = adj_[m][k];
     const int p = tracks_[nb.other].point;
     if (p < 0) {
       continue;
     }
     ++n;
     const float d = (pts_[static_cast<std::size_t>(p)] - pos).norm();
-    const float e = (d - nb.mean_mm) / nb.tol_mm;
+    float e = (d - nb.mean_mm) / nb.tol_mm;
+    if ((ref_mask & (1U << k)) != 0U) {
+      // The distance as it was at the marker's last trusted sight: a pose held near the end
+      // of the model's range (a distance that varies with the gait) is not a broken
+      // constraint.
+      const float d_last = (ref[k] - self).norm();
+      e = (d - d_last) / std::min(recent_tol_mm + drift_mm, 2.0F * nb.tol_mm);
+    }
     if (nb.tol_mm <= kTightTolMm) {
       // Only constraints tighter than a reflection's offset can tell it from the marker;
       // loose ones also drift together when a joint bends.
@@ -786,20 +829,49 @@ void Engine::check_consistency() noexcept {
     if (t.point < 0) {
       continue;
     }
-    int checked = 0;
-    float r2 = 0.0F;
-    const float bad = constraint_score(m, pts_[static_cast<std::size_t>(t.point)], &checked, &r2);
+    const auto p = static_cast<std::size_t>(t.point);
     const bool provisional =
         t.state != TrackState::kAvailable || t.since_acquired < config_.provisional_frames;
     // A provisional marker must also fit its constraints well on average: a reflection that
     // follows the hidden marker at a few centimetres breaks few constraints but fits all of
     // them worse than the marker itself.
-    const bool drop = provisional ? (bad >= 1.0F && 2.0F * bad >= static_cast<float>(checked)) ||
-                                        r2 > config_.provisional_max_r2
-                                  : bad >= 2.0F && 2.0F * bad > static_cast<float>(checked);
+    const auto strict_fails = [this](float bad, int checked, float r2) {
+      return (bad >= 1.0F && 2.0F * bad >= static_cast<float>(checked)) ||
+             r2 > config_.provisional_max_r2;
+    };
+    int checked = 0;
+    float r2 = 0.0F;
+    const float bad = constraint_score(m, pts_[p], &checked, &r2);
+    const bool strict_fail = strict_fails(bad, checked, r2);
+    // Only a sight that fits the model by the strict rule may later serve as the reference of
+    // the recent-distance test (a swap the lenient rule let through must not vouch for itself).
+    t.clean = !strict_fail;
+    const bool model_fail =
+        provisional ? strict_fail : bad >= 2.0F && 2.0F * bad > static_cast<float>(checked);
+    bool drop = model_fail;
+    if (model_fail) {
+      // Second chance: the distances of the marker's last trusted sight (a pose near the end
+      // of a distance's range, held while the marker was hidden), judged by the strict rule.
+      // Only for a point where the marker's motion put it (inside the gate of the
+      // prediction's error: not one reached through its source id alone, which a
+      // capture-system swap hands over, nor through a young track's reach), and not for one
+      // that fits the tight constraints far worse than the limit (a reflection a centimetre
+      // or two off that follows the hidden marker).
+      const float noise = model_.noise_mm;
+      const float gate =
+          std::clamp(config_.gate_sigma * std::sqrt(noise * noise + t.pred_err_mm * t.pred_err_mm),
+                     config_.gate_min_mm, config_.gate_max_mm);
+      if ((pts_[p] - t.pred_mm).squaredNorm() <= gate * gate &&
+          r2 <= kRecentMaxR2Factor * config_.provisional_max_r2) {
+        int rchecked = 0;
+        float rr2 = 0.0F;
+        const float rbad = constraint_score(m, pts_[p], &rchecked, &rr2, true);
+        drop = strict_fails(rbad, rchecked, rr2);
+      }
+    }
     if (drop) {
-      owner_[static_cast<std::size_t>(t.point)] = -1;
-      fate_[static_cast<std::size_t>(t.point)] = PointFate::kGhost;
+      owner_[p] = -1;
+      fate_[p] = PointFate::kGhost;
       t.point = -1;
     }
   }
@@ -1127,8 +1199,12 @@ void Engine::identify_candidates() noexcept {
         if (d > 2.0F * config_.gate_max_mm) {
           continue;
         }
-      } else {
+      } else if (!model_.has_structure()) {
         d = 1.0e10F + (cpos[ci] - t.last_meas_mm).norm();
+      } else {
+        // Lost, and none of its constraint neighbours measured: nothing tells this point is
+        // the marker (a ghost metres away was taken so); wait for the structure.
+        continue;
       }
       if (d < best) {
         best = d;
@@ -1233,6 +1309,7 @@ void Engine::update_tracks() noexcept {
     if (t.point >= 0) {
       const auto p = static_cast<std::size_t>(t.point);
       const Vec3f z = pts_[p];
+      const Vec3f prev_meas_mm = t.last_meas_mm;
       t.meas_mm = z;
       const TrackState prev = t.state;
       const bool fresh = prev == TrackState::kUnseen || prev == TrackState::kLost;
@@ -1270,11 +1347,51 @@ void Engine::update_tracks() noexcept {
       t.since_meas = 0;
       t.since_acquired = (fresh || t.gap_before > 0) ? 0 : t.since_acquired + 1;
       t.run = (fresh || t.gap_before > 0) ? 1 : t.run + 1;
-      // The snapshots of this frame are taken when the marker goes missing (best_prediction).
+      const bool established = t.clean && t.state == TrackState::kAvailable &&
+                               t.since_acquired >= config_.provisional_frames;
+      if (t.last_established && !established) {
+        // No longer trusted (fits the model worse, or re-acquired): the last trusted sight
+        // becomes the reference.
+        t.tsnap_mm = t.nsnap_mm;
+        t.tsnap_self_mm = prev_meas_mm;
+        t.tsnap_mask = t.nsnap_mask;
+      }
+      t.last_established = established;
+      if (t.last_established) {
+        t.tsnap_frame = last_frame_number_;
+      }
+      t.nsnap_mask = 0;
+      for (std::size_t k = 0; k < adj_[m].size(); ++k) {
+        const int q = tracks_[adj_[m][k].other].point;
+        if (q >= 0) {
+          t.nsnap_mm[k] = pts_[static_cast<std::size_t>(q)];
+          t.nsnap_mask |= 1U << k;
+        }
+      }
+      const int c = cluster_of_[m];
+      if (c >= 0) {
+        const Cluster& cl = model_.clusters[static_cast<std::size_t>(c)];
+        t.snap_mask = 0;
+        for (std::size_t i = 0; i < cl.members.size(); ++i) {
+          const int q = tracks_[cl.members[i]].point;
+          if (q >= 0) {
+            t.snap_mm[i] = pts_[static_cast<std::size_t>(q)];
+            t.snap_mask |= 1U << i;
+          }
+        }
+      }
       continue;
     }
     if (t.state == TrackState::kUnseen) {
       continue;
+    }
+    if (t.last_established) {
+      // Hidden (or dropped) after an established sight: that sight becomes the trusted
+      // reference until the marker is established again.
+      t.tsnap_mm = t.nsnap_mm;
+      t.tsnap_self_mm = t.last_meas_mm;
+      t.tsnap_mask = t.nsnap_mask;
+      t.last_established = false;
     }
     if (t.state != TrackState::kLost) {
       t.kf.update_missing();

@@ -433,6 +433,125 @@ TEST_CASE("scratch identifier rejects the mirror image of a rigid cluster", "[en
   }
 }
 
+namespace {
+
+// Four anchors (exact constraints) and a skin marker 4 about 300 mm above them whose distances
+// to the anchors vary over the "trial" (std 7 mm: tolerance ~22.5 mm, loose), and a second
+// body far away (5..8) that stays measured.
+struct SkinScene {
+  std::vector<Vec3f> anchors = irregular_layout(4, 40.0F, 7U);
+  std::vector<Vec3f> far = irregular_layout(4, 40.0F, 11U);
+  core::engine::MarkerModel model;
+
+  SkinScene() {
+    for (const char* n : {"A0", "A1", "A2", "A3", "SKIN", "B0", "B1", "B2", "B3"}) {
+      (void)model.add_marker(n);
+    }
+    model.noise_mm = 0.3F;
+    const std::vector<Vec3f> p = positions(0.0F);
+    for (MarkerIndex i = 0; i < 4; ++i) {
+      for (MarkerIndex j = i + 1; j < 4; ++j) {
+        (void)model.add_constraint(i, j, (p[i] - p[j]).norm(), 0.5F);
+        (void)model.add_constraint(static_cast<MarkerIndex>(5 + i), static_cast<MarkerIndex>(5 + j),
+                                   (p[5U + i] - p[5U + j]).norm(), 0.5F);
+      }
+      (void)model.add_constraint(i, 4, (p[i] - p[4]).norm(), 7.0F);
+    }
+    model.extent_mm = 600.0F;
+  }
+  /// Marker 4 raised by dz_mm: every distance to the anchors grows by about dz_mm.
+  std::vector<Vec3f> positions(float dz_mm) const {
+    std::vector<Vec3f> p(9);
+    for (std::size_t k = 0; k < 4; ++k) {
+      p[k] = Vec3f(0, 0, 1000) + anchors[k];
+      p[5 + k] = Vec3f(300, 0, 1000) + far[k];
+    }
+    p[4] = Vec3f(0, 0, 1300.0F + dz_mm);
+    return p;
+  }
+};
+
+}  // namespace
+
+TEST_CASE("a reappearing marker is judged by the distances of its last trusted sight",
+          "[engine][consistency]") {
+  // The marker holds a pose near the end of its distances' range, is hidden, and reappears a
+  // little beyond it: every distance breaks the model's tolerance (the old rule dropped it),
+  // but it fits the distances it had when last seen while established.
+  const SkinScene sc;
+  Run r;
+  REQUIRE(r.engine->configure(sc.model, config200()) == core::Status::kOk);
+  FrameBuilder fb(9);
+  fb.ids.assign(9, 0);  // anonymous: geometry only
+  int f = 0;
+  auto step = [&](float dz) {
+    r.engine->step(fb.build(sc.positions(dz), static_cast<std::uint64_t>(++f), &r.truth), r.out);
+  };
+  for (int k = 0; k < 40; ++k) {
+    step(0.5F * static_cast<float>(std::min(k, 37)));  // up to +18.5 mm (e ~ 0.8): fits
+    REQUIRE(r.correct(4));
+  }
+  fb.hidden[4] = true;
+  SECTION("after a short gap it is kept") {
+    for (int k = 0; k < 10; ++k) {
+      step(18.5F);
+    }
+    fb.hidden[4] = false;
+    for (int k = 0; k < 30; ++k) {
+      step(25.5F);  // e ~ 1.1 on every constraint; 7 mm from the last trusted distances
+      INFO("frame after reappearance " << k);
+      CHECK(r.correct(4));
+    }
+  }
+  SECTION("after more than a second the old sight tells nothing: the model decides") {
+    for (int k = 0; k < 260; ++k) {
+      step(18.5F);
+    }
+    fb.hidden[4] = false;
+    for (int k = 0; k < 5; ++k) {
+      step(25.5F);
+      CHECK(r.engine->assigned_point(4) < 0);
+    }
+  }
+}
+
+TEST_CASE("a lost marker without a measured constraint neighbour takes no candidate",
+          "[engine][ghosts]") {
+  // Markers 0..4 are hidden until they are lost (2 s); a ghost then appears next to the
+  // measured body. Nothing in the structure places it: before this rule the lost marker with
+  // the nearest last position took it (a ghost metres from the marker on the tennis serve).
+  const SkinScene sc;
+  Run r;
+  REQUIRE(r.engine->configure(sc.model, config200()) == core::Status::kOk);
+  FrameBuilder fb(9);
+  int f = 0;
+  auto step = [&]() {
+    r.engine->step(fb.build(sc.positions(0.0F), static_cast<std::uint64_t>(++f), &r.truth), r.out);
+  };
+  for (int k = 0; k < 30; ++k) {
+    step();
+  }
+  for (std::size_t m = 0; m < 5; ++m) {
+    fb.hidden[m] = true;
+  }
+  for (int k = 0; k < 420; ++k) {
+    step();
+  }
+  for (std::size_t m = 0; m < 5; ++m) {
+    REQUIRE(r.engine->track_state(m) == TrackState::kLost);
+  }
+  fb.ghosts = {sc.positions(0.0F)[5] + Vec3f(0, 150, 0)};
+  for (int k = 0; k < 20; ++k) {
+    step();
+    for (std::size_t m = 0; m < 5; ++m) {
+      CHECK(r.engine->assigned_point(m) < 0);
+    }
+    for (std::size_t m = 5; m < 9; ++m) {
+      CHECK(r.correct(m));
+    }
+  }
+}
+
 TEST_CASE("dropped input frames advance the predictions", "[engine][states]") {
   Scene s = two_bodies();
   s.bodies[0].vel_mm_per_frame = Vec3f(6.0F, 0, 0);  // 1.2 m/s

@@ -68,8 +68,8 @@ TEST_CASE("sim on a 240 Hz kneel-to-prone capture with the default faults", "[si
       simulate("aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d",
                engine::FaultProfile{});
   const engine::SimResult& r = run.result;
-  // Target 99.9 %: met (measured 99.96 %, seed 1).
-  CHECK(r.accuracy >= 0.999);
+  // Target 99.9 %: met (measured 99.977 %, seed 1).
+  CHECK(r.accuracy >= 0.9995);
   CHECK(r.ghost_leakage <= 0.001);  // target met (0 of 607)
   CHECK(r.long_swaps == 0);         // target met
   // Real-time fill with three or more cluster mates visible: target 5 mm up to 1 s.
@@ -87,12 +87,19 @@ TEST_CASE("sim on a 240 Hz kneel-to-prone capture with the default faults", "[si
 }
 
 TEST_CASE("sim on a 250 Hz sprint and a 60 Hz walk with the default faults", "[sim][real]") {
-  for (const char* rel : {"keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc",
-                          "opensim-org+opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/"
-                          "subject01_walk.trc"}) {
+  struct Case {
+    const char* rel;
+    double min_accuracy;
+  };
+  // Target 99.9 %: met on the walk (measured 99.93 %), NOT on the sprint (99.84 %).
+  for (const Case c : {Case{"keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 0.998},
+                       Case{"opensim-org+opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/"
+                            "subject01_walk.trc",
+                            0.999}}) {
+    const char* rel = c.rel;
     INFO(rel);
     const engine::SimResult r = simulate(rel, engine::FaultProfile{}).result;
-    CHECK(r.accuracy >= 0.998);  // target 99.9 %; measured 99.84 % / 99.88 %
+    CHECK(r.accuracy >= c.min_accuracy);
     CHECK(r.ghost_leakage <= 0.001);
     CHECK(r.long_swaps == 0);
     const engine::Bucket* b = bucket(r, "200-500 ms");
@@ -108,10 +115,12 @@ TEST_CASE("sim on a 50 Hz tennis serve (fast arm, low rate) with the default fau
       simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
                engine::FaultProfile{})
           .result;
-  // The hardest case here: 50 Hz, racket arm moving up to ~20 cm per frame. Measured 97.0 %,
-  // ghost leakage 0.81 % (target 0.1 %: NOT met), 5 swaps > 10 frames.
-  CHECK(r.accuracy >= 0.965);
+  // The hardest case here: 50 Hz, racket arm moving up to ~20 cm per frame. Measured 99.30 %
+  // (target 99.9 %: NOT met), ghost leakage 0.81 % (target 0.1 %: NOT met), 1 swap > 10
+  // frames (target 0: NOT met; 5 before the recent-distance test).
+  CHECK(r.accuracy >= 0.99);
   CHECK(r.ghost_leakage <= 0.01);
+  CHECK(r.long_swaps <= 2);
 }
 
 TEST_CASE("identification from scratch with a model learned from another part of the trial",

@@ -172,6 +172,8 @@ class Engine {
   [[nodiscard]] bool has_prediction(std::size_t m) const noexcept {
     return tracks_[m].src != PredictionSource::kNone;
   }
+  /// Association gate radius of the marker's last pass (mm; diagnostics).
+  [[nodiscard]] float gate_mm(std::size_t m) const noexcept { return tracks_[m].gate_mm; }
   /// Measured this frame after `gap_before()` missing frames (0 = continuous).
   [[nodiscard]] int gap_before(std::size_t m) const noexcept { return tracks_[m].gap_before; }
   /// The raw measured position this frame (valid when assigned_point(m) >= 0).
@@ -229,6 +231,15 @@ class Engine {
     // Neighbour snapshot: the constraint neighbours (adj_ order) at the last measured frame.
     std::array<Vec3f, kMaxNeighbors> nsnap_mm{};
     std::uint32_t nsnap_mask = 0;
+    // Trusted snapshot: the neighbour snapshot of the last frame the marker was measured while
+    // established (not provisional), kept while it is hidden or provisional; the reference of
+    // the recent-distance test (constraint_score). A provisional track cannot vouch for itself.
+    std::array<Vec3f, kMaxNeighbors> tsnap_mm{};
+    Vec3f tsnap_self_mm = Vec3f::Zero();
+    std::uint32_t tsnap_mask = 0;
+    std::uint64_t tsnap_frame = 0;  // input frame number of the trusted snapshot
+    bool last_established = false;  // the last measurement was an established, clean one
+    bool clean = false;             // this frame's point fits the model (strict rule)
   };
   struct Candidate {
     Vec3f pos_mm = Vec3f::Zero();
@@ -253,8 +264,10 @@ class Engine {
   bool constraint_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
   bool neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
   void repair_swaps() noexcept;
+  /// recent: a constraint also holds when the distance is within tolerance of the one at the
+  /// marker's last sight (nsnap_mm).
   float constraint_score(std::size_t m, const Vec3f& pos, int* checked = nullptr,
-                         float* mean_r2 = nullptr) const noexcept;
+                         float* mean_r2 = nullptr, bool recent = false) const noexcept;
   void check_consistency() noexcept;
   void handle_leftovers() noexcept;
   void identify_candidates() noexcept;
