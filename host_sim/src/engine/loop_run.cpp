@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -131,6 +132,26 @@ void OutputLog::add(const core::MarkerFrame& out, std::size_t frame,
       const auto src = static_cast<std::size_t>(proc.engine().engine().prediction_source(m));
       ++by_source[std::min(src, by_source.size() - 1)];
     }
+  }
+  if (trace) {
+    const core::engine::Engine& e = proc.engine().engine();
+    std::vector<core::Vec3f> pv(n);
+    std::vector<float> gv(n);
+    std::vector<std::uint8_t> sv(n);
+    for (std::size_t m = 0; m < n; ++m) {
+      pv[m] = e.has_prediction(m) ? e.predicted_mm(m)
+                                  : core::Vec3f::Constant(std::numeric_limits<float>::quiet_NaN());
+      gv[m] = e.gate_mm(m);
+      sv[m] = static_cast<std::uint8_t>(e.prediction_source(m));
+    }
+    std::vector<std::uint8_t> fv(core::kMaxPoints);
+    for (std::size_t q = 0; q < fv.size(); ++q) {
+      fv[q] = static_cast<std::uint8_t>(e.point_fate(q));
+    }
+    pred.push_back(std::move(pv));
+    gate.push_back(std::move(gv));
+    pred_src.push_back(std::move(sv));
+    fate.push_back(std::move(fv));
   }
   outputs.push_back(out);
   points.push_back(std::move(p));

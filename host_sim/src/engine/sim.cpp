@@ -142,6 +142,54 @@ GapInfo gap_info(const Recording& truth, const std::vector<int>& col_of, const S
   return g;
 }
 
+// GAPLESS_SIM_TRACE: why a visible marker is not labeled with its point (the wanted point's
+// fate and distance to the engine's prediction against the gate).
+void trace_misses(const Recording& truth, const std::vector<int>& model_index,
+                  const SimInput& input, const OutputLog& log, std::size_t markers,
+                  const core::engine::MarkerModel& model) {
+  std::vector<int> col_of(markers, -1);
+  for (std::size_t c = 0; c < model_index.size(); ++c) {
+    if (model_index[c] >= 0) {
+      col_of[static_cast<std::size_t>(model_index[c])] = static_cast<int>(c);
+    }
+  }
+  const std::vector<int> tp = truth_points(input, markers);
+  for (std::size_t k = 0; k < log.outputs.size() && k < log.pred.size(); ++k) {
+    const std::size_t f = log.frame_index[k];
+    const SimFrame& sf = input.frames[f];
+    for (std::size_t m = 0; m < markers && m < log.pred[k].size(); ++m) {
+      const int want = tp[f * markers + m];
+      const int got = log.points[k][m];
+      if (want == got) {
+        continue;
+      }
+      double d = -1.0;
+      int fate = -1;
+      if (want >= 0) {
+        d = static_cast<double>(
+            (sf.points[static_cast<std::size_t>(want)].pos_mm - log.pred[k][m]).norm());
+        fate = log.fate[k][static_cast<std::size_t>(want)];
+      }
+      double dg = -1.0;
+      double dt = -1.0;  // taken point to the marker's true position
+      if (got >= 0) {
+        const core::Vec3f& gp = sf.points[static_cast<std::size_t>(got)].pos_mm;
+        dg = static_cast<double>((gp - log.pred[k][m]).norm());
+        const int c = col_of[m];
+        if (c >= 0 && truth.has(f, static_cast<std::size_t>(c))) {
+          dt = static_cast<double>((gp - truth.pos(f, static_cast<std::size_t>(c))).norm());
+        }
+      }
+      std::fprintf(stderr,
+                   "diag frame %zu %s: want %d (fate %d, %.1f mm from pred) got %d (%.1f mm, "
+                   "truth %d, %.1f mm from the marker) gate %.1f src %d\n",
+                   f, marker_name(model, m).c_str(), want, fate, d, got, dg,
+                   got >= 0 ? sf.truth[static_cast<std::size_t>(got)] : -9, dt,
+                   static_cast<double>(log.gate[k][m]), static_cast<int>(log.pred_src[k][m]));
+    }
+  }
+}
+
 }  // namespace
 
 SimResult score_outputs(const Recording& truth, const std::vector<int>& model_index,
@@ -368,6 +416,7 @@ SimResult run_sim(const Recording& truth, const std::vector<int>& model_index,
   // The engine runs inside the firmware loop over the simulated HAL, as on the box
   // (loop_run.hpp); each output arrives in the log while its introspection is valid.
   OutputLog log;
+  log.trace = std::getenv("GAPLESS_SIM_TRACE") != nullptr;
   log.outputs.reserve(input.frames.size());
   (void)run_in_loop(
       model, options.engine, 0, input,
@@ -377,6 +426,9 @@ SimResult run_sim(const Recording& truth, const std::vector<int>& model_index,
       score_outputs(truth, model_index, model, input, log.outputs, log.points, log.frame_index,
                     static_cast<std::size_t>(std::max(options.lag_frames, 0)));
   log.fill(r);
+  if (log.trace) {
+    trace_misses(truth, model_index, input, log, model.marker_count, model);
+  }
   if (options.lag_frames > 0) {
     OutputLog lag_log;
     (void)run_in_loop(model, options.engine, options.lag_frames, input,

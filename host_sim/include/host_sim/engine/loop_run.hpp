@@ -53,6 +53,13 @@ struct OutputLog {
   std::vector<std::size_t> frame_index;
   std::vector<double> step_us;
   std::array<std::size_t, 5> by_source{};  // indexed by core::engine::PredictionSource
+  // Developer diagnostics (GAPLESS_SIM_TRACE): per frame, per marker the engine's prediction
+  // (NaN when none), gate and source; per point its fate.
+  bool trace = false;
+  std::vector<std::vector<core::Vec3f>> pred;
+  std::vector<std::vector<float>> gate;
+  std::vector<std::vector<std::uint8_t>> pred_src;
+  std::vector<std::vector<std::uint8_t>> fate;
 
   /// Use as (or from) the run_in_loop callback.
   void add(const core::MarkerFrame& out, std::size_t frame, const firmware::EngineProcessor& proc,
