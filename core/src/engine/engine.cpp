@@ -956,6 +956,79 @@ void Engine::repair_swaps() noexcept {
       (void)corrections_.push_back(c);
     }
   }
+  // (c) Two constraint neighbours close together (a wrist bar, a pair of markers on one
+  // segment) swapped in association: their loose constraints may each stay within tolerance,
+  // but the exchanged points fit all of them clearly better.
+  if (config_.pair_swap_gain <= 0.0F) {
+    return;
+  }
+  std::size_t pair_checks = 0;
+  for (std::size_t k = 0; k < n && pair_checks < kMaxSwapChecks; ++k) {
+    const std::size_t a = (first + k) % n;
+    Track& ta = tracks_[a];
+    if (ta.point < 0) {
+      continue;
+    }
+    for (const Neighbor& nb : adj_[a]) {
+      const std::size_t b = nb.other;
+      Track& tb = tracks_[b];
+      if (b < a || tb.point < 0) {
+        continue;  // each pair once
+      }
+      const Vec3f pa = pts_[static_cast<std::size_t>(ta.point)];
+      const Vec3f pb = pts_[static_cast<std::size_t>(tb.point)];
+      if ((pa - pb).squaredNorm() > config_.gate_max_mm * config_.gate_max_mm * 2.25F) {
+        continue;
+      }
+      ++pair_checks;
+      int ca = 0;
+      int cb = 0;
+      int broken = 0;
+      const float now = pair_misfit(a, pa, b) + pair_misfit(b, pb, a);
+      const float swapped =
+          pair_misfit(a, pb, b, &ca, &broken) + pair_misfit(b, pa, a, &cb, &broken);
+      // At least three constraints to other measured markers, none broken when exchanged
+      // (their mutual distance is the same either way).
+      if (ca + cb < 3 || broken > 0 || now - swapped < config_.pair_swap_gain) {
+        continue;
+      }
+      const int pa_i = ta.point;
+      ta.point = tb.point;
+      tb.point = pa_i;
+      owner_[static_cast<std::size_t>(ta.point)] = static_cast<std::int16_t>(a);
+      owner_[static_cast<std::size_t>(tb.point)] = static_cast<std::int16_t>(b);
+      ++counters_.relabels;
+      LabelCorrection c;
+      c.kind = LabelCorrection::Kind::kExchange;
+      c.a = static_cast<std::uint16_t>(a);
+      c.b = static_cast<std::uint16_t>(b);
+      (void)corrections_.push_back(c);
+      break;
+    }
+  }
+}
+
+float Engine::pair_misfit(std::size_t m, const Vec3f& pos, std::size_t skip, int* checked,
+                          int* broken) const noexcept {
+  // Sum of ((d - mean) / tol)^2 over m's measured constraint neighbours except `skip`.
+  float r2 = 0.0F;
+  int c = 0;
+  for (const Neighbor& nb : adj_[m]) {
+    const int p = tracks_[nb.other].point;
+    if (p < 0 || nb.other == skip) {
+      continue;
+    }
+    const float e = ((pts_[static_cast<std::size_t>(p)] - pos).norm() - nb.mean_mm) / nb.tol_mm;
+    r2 += e * e;
+    ++c;
+    if (broken != nullptr && std::fabs(e) > 1.0F) {
+      ++*broken;
+    }
+  }
+  if (checked != nullptr) {
+    *checked = c;
+  }
+  return r2;
 }
 
 void Engine::handle_leftovers() noexcept {
@@ -1199,12 +1272,8 @@ void Engine::identify_candidates() noexcept {
         if (d > 2.0F * config_.gate_max_mm) {
           continue;
         }
-      } else if (!model_.has_structure()) {
-        d = 1.0e10F + (cpos[ci] - t.last_meas_mm).norm();
       } else {
-        // Lost, and none of its constraint neighbours measured: nothing tells this point is
-        // the marker (a ghost metres away was taken so); wait for the structure.
-        continue;
+        d = 1.0e10F + (cpos[ci] - t.last_meas_mm).norm();
       }
       if (d < best) {
         best = d;

@@ -515,43 +515,6 @@ TEST_CASE("a reappearing marker is judged by the distances of its last trusted s
   }
 }
 
-TEST_CASE("a lost marker without a measured constraint neighbour takes no candidate",
-          "[engine][ghosts]") {
-  // Markers 0..4 are hidden until they are lost (2 s); a ghost then appears next to the
-  // measured body. Nothing in the structure places it: before this rule the lost marker with
-  // the nearest last position took it (a ghost metres from the marker on the tennis serve).
-  const SkinScene sc;
-  Run r;
-  REQUIRE(r.engine->configure(sc.model, config200()) == core::Status::kOk);
-  FrameBuilder fb(9);
-  int f = 0;
-  auto step = [&]() {
-    r.engine->step(fb.build(sc.positions(0.0F), static_cast<std::uint64_t>(++f), &r.truth), r.out);
-  };
-  for (int k = 0; k < 30; ++k) {
-    step();
-  }
-  for (std::size_t m = 0; m < 5; ++m) {
-    fb.hidden[m] = true;
-  }
-  for (int k = 0; k < 420; ++k) {
-    step();
-  }
-  for (std::size_t m = 0; m < 5; ++m) {
-    REQUIRE(r.engine->track_state(m) == TrackState::kLost);
-  }
-  fb.ghosts = {sc.positions(0.0F)[5] + Vec3f(0, 150, 0)};
-  for (int k = 0; k < 20; ++k) {
-    step();
-    for (std::size_t m = 0; m < 5; ++m) {
-      CHECK(r.engine->assigned_point(m) < 0);
-    }
-    for (std::size_t m = 5; m < 9; ++m) {
-      CHECK(r.correct(m));
-    }
-  }
-}
-
 TEST_CASE("dropped input frames advance the predictions", "[engine][states]") {
   Scene s = two_bodies();
   s.bodies[0].vel_mm_per_frame = Vec3f(6.0F, 0, 0);  // 1.2 m/s

@@ -135,6 +135,9 @@ struct EngineConfig {
   float provisional_max_r2 = 0.5F;
   /// A point farther than this from every measured marker is a ghost (0 = from the model).
   float far_ghost_mm = 0.0F;
+  /// Swap check of two close constraint neighbours: exchanged when the sum of their squared
+  /// normalised constraint residuals drops by more than this (0 = off).
+  float pair_swap_gain = 3.0F;
   /// Work budget of one identification from scratch (distance checks; start-up, total loss).
   std::uint32_t scratch_budget = 10000000;
   /// Work budget of the per-frame identification of candidate tracks against the measured
@@ -264,6 +267,8 @@ class Engine {
   bool constraint_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
   bool neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
   void repair_swaps() noexcept;
+  float pair_misfit(std::size_t m, const Vec3f& pos, std::size_t skip, int* checked = nullptr,
+                    int* broken = nullptr) const noexcept;
   /// recent: a constraint also holds when the distance is within tolerance of the one at the
   /// marker's last sight (nsnap_mm).
   float constraint_score(std::size_t m, const Vec3f& pos, int* checked = nullptr,
