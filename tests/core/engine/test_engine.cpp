@@ -356,6 +356,70 @@ TEST_CASE("a swap the geometry cannot see is relabeled by the distance constrain
   }
 }
 
+TEST_CASE("two close markers followed crosswise are exchanged by the pair check",
+          "[engine][relabel]") {
+  // The relabel scene with loose constraints (std 8 mm: tolerance 25.5 mm) and a loose
+  // constraint between A (0) and B (4) (neighbouring segments): A and B meet, stop and go back,
+  // and the engine follows them crosswise after the stop. The broken-constraint check (b)
+  // needs two constraints broken by 25 mm; the pair check (c) sees the summed residuals of
+  // both markers drop when exchanged well before that.
+  Scene s;
+  s.marker_count = 8;
+  const std::vector<Vec3f> la = {Vec3f(0, 0, 0), Vec3f(-80, 30, 0), Vec3f(-60, -50, 20),
+                                 Vec3f(-90, 0, 60)};
+  const std::vector<Vec3f> lb = {Vec3f(0, 0, 0), Vec3f(70, 40, 0), Vec3f(85, -35, 15),
+                                 Vec3f(60, 10, -70)};
+  {
+    Body a;
+    a.markers = {0, 1, 2, 3};
+    a.local = la;
+    Body b;
+    b.markers = {4, 5, 6, 7};
+    b.local = lb;
+    s.bodies = {a, b};
+  }
+  core::engine::MarkerModel model = model_of(s, false, true, 0.3F, 8.0F);
+  REQUIRE(model.add_constraint(0, 4, 60.0F, 40.0F) == core::Status::kOk);
+  auto pos_at = [&](int f) {
+    float xa = 0.0F;
+    if (f < 50) {
+      xa = -100.0F + 2.0F * static_cast<float>(f);
+    } else if (f >= 70) {
+      xa = -1.0F * static_cast<float>(f - 70);
+    }
+    std::vector<Vec3f> p(8);
+    for (std::size_t k = 0; k < 4; ++k) {
+      p[k] = Vec3f(xa, 0, 1000) + la[k];
+      p[4 + k] = Vec3f(-xa, 0, 1000) + lb[k];
+    }
+    return p;
+  };
+  int wrong[2] = {0, 0};
+  std::uint64_t relabels[2] = {0, 0};
+  for (int use = 0; use < 2; ++use) {
+    Run r;
+    EngineConfig cfg = config200();
+    cfg.pair_swap_gain = use == 0 ? 0.0F : EngineConfig{}.pair_swap_gain;
+    REQUIRE(r.engine->configure(model, cfg) == core::Status::kOk);
+    FrameBuilder fb(8);
+    fb.ids.assign(8, 0);
+    for (int f = 0; f < 130; ++f) {
+      r.engine->step(fb.build(pos_at(f), static_cast<std::uint64_t>(f + 1), &r.truth), r.out);
+      relabels[use] += r.out.counters.relabels;
+      if (f > 70) {  // at 50..70 the two points coincide: either labeling is right
+        wrong[use] += (r.correct(0) && r.correct(4)) ? 0 : 1;
+      }
+    }
+    INFO("pair check " << (use == 0 ? "off" : "on"));
+    CHECK(r.correct(0));
+    CHECK(r.correct(4));
+  }
+  INFO("frames wrong after the stop: without the pair check " << wrong[0] << ", with " << wrong[1]);
+  CHECK(wrong[0] > 0);
+  CHECK(wrong[1] < wrong[0]);
+  CHECK(relabels[1] >= 1);
+}
+
 TEST_CASE("identification from scratch at start-up and after a total loss", "[engine][scratch]") {
   Scene s;
   s.marker_count = 12;
