@@ -350,8 +350,9 @@ void Engine::best_prediction(std::size_t m) noexcept {
   Track& t = tracks_[m];
   if (t.since_meas == advance_) {
     // Measured in the previous frame: the rigid and neighbour snapshots of that frame (the
-    // members and neighbours measured then, where they were), taken now rather than every
-    // frame for every measured marker. Before this frame's update a track measured in the same
+    // members and neighbours measured then, where they were). update_tracks also keeps them
+    // every frame (the recent-distance test needs them while a marker stays measured); this
+    // recomputes the same values. Before this frame's update a track measured in the same
     // frame as this one has the same since_meas and its last_meas_mm is its point of then.
     const auto same_frame = [&](std::size_t o) {
       return tracks_[o].state != TrackState::kUnseen && tracks_[o].since_meas == t.since_meas;
