@@ -141,9 +141,11 @@ struct EngineConfig {
   /// Work budget of one identification from scratch (distance checks; start-up, total loss).
   std::uint32_t scratch_budget = 10000000;
   /// Work budget of the per-frame identification of candidate tracks against the measured
-  /// markers (anchored: far cheaper; on the real recordings 5e4 gave the same labels as 1e7).
-  /// Bounds the step: about 1 ms of search on the host at the default.
-  std::uint32_t candidate_budget = 200000;
+  /// markers (anchored search). As large as the scratch budget by default: a search cut short
+  /// fails and runs again every frame while the candidate lives, so a small cap costs more than
+  /// it bounds (2e5 on gaplessd's 64-marker probe scene: processing p99 <= 2048 us and 61
+  /// overruns in 6000 cycles, against <= 128 us and none with 1e7; docs/PERFORMANCE.md).
+  std::uint32_t candidate_budget = 10000000;
   /// Health: degraded when at least this share of markers is filled or missing.
   float degraded_share = 0.25F;
 };
