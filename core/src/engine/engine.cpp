@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <utility>
 
 #include "core/dsp/distance_constraints.hpp"
 #include "core/dsp/rigid_fit.hpp"
@@ -943,18 +944,7 @@ void Engine::repair_swaps() noexcept {
       }
     }
     if (best < n) {
-      Track& tb = tracks_[best];
-      const int pa_i = ta.point;
-      ta.point = tb.point;
-      tb.point = pa_i;
-      owner_[static_cast<std::size_t>(ta.point)] = static_cast<std::int16_t>(a);
-      owner_[static_cast<std::size_t>(tb.point)] = static_cast<std::int16_t>(best);
-      ++counters_.relabels;
-      LabelCorrection c;
-      c.kind = LabelCorrection::Kind::kExchange;
-      c.a = static_cast<std::uint16_t>(a);
-      c.b = static_cast<std::uint16_t>(best);
-      (void)corrections_.push_back(c);
+      exchange_points(a, best);
     }
   }
   // (c) Two constraint neighbours close together (a wrist bar, a pair of markers on one
@@ -993,20 +983,25 @@ void Engine::repair_swaps() noexcept {
       if (ca + cb < 3 || broken > 0 || now - swapped < config_.pair_swap_gain) {
         continue;
       }
-      const int pa_i = ta.point;
-      ta.point = tb.point;
-      tb.point = pa_i;
-      owner_[static_cast<std::size_t>(ta.point)] = static_cast<std::int16_t>(a);
-      owner_[static_cast<std::size_t>(tb.point)] = static_cast<std::int16_t>(b);
-      ++counters_.relabels;
-      LabelCorrection c;
-      c.kind = LabelCorrection::Kind::kExchange;
-      c.a = static_cast<std::uint16_t>(a);
-      c.b = static_cast<std::uint16_t>(b);
-      (void)corrections_.push_back(c);
+      exchange_points(a, b);
       break;
     }
   }
+}
+
+void Engine::exchange_points(std::size_t a, std::size_t b) noexcept {
+  // A relabel: a and b swap this frame's points; reported for the lag buffer's look-back.
+  Track& ta = tracks_[a];
+  Track& tb = tracks_[b];
+  std::swap(ta.point, tb.point);
+  owner_[static_cast<std::size_t>(ta.point)] = static_cast<std::int16_t>(a);
+  owner_[static_cast<std::size_t>(tb.point)] = static_cast<std::int16_t>(b);
+  ++counters_.relabels;
+  LabelCorrection c;
+  c.kind = LabelCorrection::Kind::kExchange;
+  c.a = static_cast<std::uint16_t>(a);
+  c.b = static_cast<std::uint16_t>(b);
+  (void)corrections_.push_back(c);
 }
 
 float Engine::pair_misfit(std::size_t m, const Vec3f& pos, std::size_t skip, int* checked,
