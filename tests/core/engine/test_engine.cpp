@@ -39,6 +39,43 @@ Scene two_bodies() {
   return s;
 }
 
+// Two single markers A (0) and B (4), each with three rigid anchors (bodies 0-3 and 4-7),
+// meet at one point: A's x offset runs -100 .. 0 mm at 2 mm per frame (frames 0..49), stays
+// at 0 (50..69: A and B coincide) and goes back at `back_mm_per_frame`; B mirrors A.
+struct MeetingScene {
+  Scene scene;
+  std::vector<Vec3f> la = {Vec3f(0, 0, 0), Vec3f(-80, 30, 0), Vec3f(-60, -50, 20),
+                           Vec3f(-90, 0, 60)};
+  std::vector<Vec3f> lb = {Vec3f(0, 0, 0), Vec3f(70, 40, 0), Vec3f(85, -35, 15),
+                           Vec3f(60, 10, -70)};
+  float back_mm_per_frame = 2.0F;
+
+  explicit MeetingScene(float back) : back_mm_per_frame(back) {
+    scene.marker_count = 8;
+    Body a;
+    a.markers = {0, 1, 2, 3};
+    a.local = la;
+    Body b;
+    b.markers = {4, 5, 6, 7};
+    b.local = lb;
+    scene.bodies = {a, b};
+  }
+  std::vector<Vec3f> positions(int f) const {
+    float xa = 0.0F;
+    if (f < 50) {
+      xa = -100.0F + 2.0F * static_cast<float>(f);
+    } else if (f >= 70) {
+      xa = -back_mm_per_frame * static_cast<float>(f - 70);
+    }
+    std::vector<Vec3f> p(8);
+    for (std::size_t k = 0; k < 4; ++k) {
+      p[k] = Vec3f(xa, 0, 1000) + la[k];
+      p[4 + k] = Vec3f(-xa, 0, 1000) + lb[k];
+    }
+    return p;
+  }
+};
+
 EngineConfig config200() {
   EngineConfig c;
   c.rate_hz = 200.0F;
@@ -307,40 +344,9 @@ TEST_CASE("a swap the geometry cannot see is relabeled by the distance constrain
           "[engine][relabel]") {
   // Two single markers A (0) and B (4) with rigid anchors meet at one point, stop, and go back
   // where they came from: after the stop the prediction is a tie.
-  Scene s;
-  s.marker_count = 8;
-  const std::vector<Vec3f> la = {Vec3f(0, 0, 0), Vec3f(-80, 30, 0), Vec3f(-60, -50, 20),
-                                 Vec3f(-90, 0, 60)};
-  const std::vector<Vec3f> lb = {Vec3f(0, 0, 0), Vec3f(70, 40, 0), Vec3f(85, -35, 15),
-                                 Vec3f(60, 10, -70)};
-  core::engine::MarkerModel model;
-  {
-    Body a;
-    a.markers = {0, 1, 2, 3};
-    a.local = la;
-    Body b;
-    b.markers = {4, 5, 6, 7};
-    b.local = lb;
-    s.bodies = {a, b};
-    model = model_of(s, false, true);
-  }
-  auto pos_at = [&](int f) {
-    // x offset of body A's marker 0: -100 .. 0 (meet, 20 frames still) .. back to -100.
-    float xa = 0.0F;
-    if (f < 50) {
-      xa = -100.0F + 2.0F * static_cast<float>(f);
-    } else if (f < 70) {
-      xa = 0.0F;
-    } else {
-      xa = -2.0F * static_cast<float>(f - 70);
-    }
-    std::vector<Vec3f> p(8);
-    for (std::size_t k = 0; k < 4; ++k) {
-      p[k] = Vec3f(xa, 0, 1000) + la[k];
-      p[4 + k] = Vec3f(-xa, 0, 1000) + lb[k];
-    }
-    return p;
-  };
+  const MeetingScene ms(2.0F);
+  core::engine::MarkerModel model = model_of(ms.scene, false, true);
+  auto pos_at = [&](int f) { return ms.positions(f); };
   Run r;
   REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
   FrameBuilder fb(8);
@@ -363,37 +369,10 @@ TEST_CASE("two close markers followed crosswise are exchanged by the pair check"
   // and the engine follows them crosswise after the stop. The broken-constraint check (b)
   // needs two constraints broken by 25 mm; the pair check (c) sees the summed residuals of
   // both markers drop when exchanged well before that.
-  Scene s;
-  s.marker_count = 8;
-  const std::vector<Vec3f> la = {Vec3f(0, 0, 0), Vec3f(-80, 30, 0), Vec3f(-60, -50, 20),
-                                 Vec3f(-90, 0, 60)};
-  const std::vector<Vec3f> lb = {Vec3f(0, 0, 0), Vec3f(70, 40, 0), Vec3f(85, -35, 15),
-                                 Vec3f(60, 10, -70)};
-  {
-    Body a;
-    a.markers = {0, 1, 2, 3};
-    a.local = la;
-    Body b;
-    b.markers = {4, 5, 6, 7};
-    b.local = lb;
-    s.bodies = {a, b};
-  }
-  core::engine::MarkerModel model = model_of(s, false, true, 0.3F, 8.0F);
+  const MeetingScene ms(1.0F);
+  core::engine::MarkerModel model = model_of(ms.scene, false, true, 0.3F, 8.0F);
   REQUIRE(model.add_constraint(0, 4, 60.0F, 40.0F) == core::Status::kOk);
-  auto pos_at = [&](int f) {
-    float xa = 0.0F;
-    if (f < 50) {
-      xa = -100.0F + 2.0F * static_cast<float>(f);
-    } else if (f >= 70) {
-      xa = -1.0F * static_cast<float>(f - 70);
-    }
-    std::vector<Vec3f> p(8);
-    for (std::size_t k = 0; k < 4; ++k) {
-      p[k] = Vec3f(xa, 0, 1000) + la[k];
-      p[4 + k] = Vec3f(-xa, 0, 1000) + lb[k];
-    }
-    return p;
-  };
+  auto pos_at = [&](int f) { return ms.positions(f); };
   int wrong[2] = {0, 0};
   std::uint64_t relabels[2] = {0, 0};
   for (int use = 0; use < 2; ++use) {
@@ -794,38 +773,9 @@ TEST_CASE("lag N carries a relabel back to where the swap began", "[engine][lag]
   // the engine follows the wrong one for a few frames until the distance constraints break
   // and relabel. In real time those frames are wrong; with a lag the exchange is carried back
   // through them.
-  Scene s;
-  s.marker_count = 8;
-  const std::vector<Vec3f> la = {Vec3f(0, 0, 0), Vec3f(-80, 30, 0), Vec3f(-60, -50, 20),
-                                 Vec3f(-90, 0, 60)};
-  const std::vector<Vec3f> lb = {Vec3f(0, 0, 0), Vec3f(70, 40, 0), Vec3f(85, -35, 15),
-                                 Vec3f(60, 10, -70)};
-  {
-    Body a;
-    a.markers = {0, 1, 2, 3};
-    a.local = la;
-    Body b;
-    b.markers = {4, 5, 6, 7};
-    b.local = lb;
-    s.bodies = {a, b};
-  }
-  const core::engine::MarkerModel model = model_of(s, false, true);
-  auto pos_at = [&](int f) {
-    float xa = 0.0F;
-    if (f < 50) {
-      xa = -100.0F + 2.0F * static_cast<float>(f);
-    } else if (f < 70) {
-      xa = 0.0F;
-    } else {
-      xa = -0.3F * static_cast<float>(f - 70);
-    }
-    std::vector<Vec3f> p(8);
-    for (std::size_t k = 0; k < 4; ++k) {
-      p[k] = Vec3f(xa, 0, 1000) + la[k];
-      p[4 + k] = Vec3f(-xa, 0, 1000) + lb[k];
-    }
-    return p;
-  };
+  const MeetingScene ms(0.3F);
+  const core::engine::MarkerModel model = model_of(ms.scene, false, true);
+  auto pos_at = [&](int f) { return ms.positions(f); };
   FrameBuilder fb(8);
   fb.ids.assign(8, 0);
   auto make = [&](int f, std::vector<int>* truth) {
