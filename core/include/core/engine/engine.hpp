@@ -142,9 +142,10 @@ struct EngineConfig {
   std::uint32_t scratch_budget = 10000000;
   /// Work budget of the per-frame identification of candidate tracks against the measured
   /// markers (anchored search). As large as the scratch budget by default: a search cut short
-  /// fails and runs again every frame while the candidate lives, so a small cap costs more than
-  /// it bounds (2e5 on gaplessd's 64-marker probe scene: processing p99 <= 2048 us and 61
-  /// overruns in 6000 cycles, against <= 128 us and none with 1e7; docs/PERFORMANCE.md).
+  /// finds nothing and is tried again in the next frame while the candidate lives. A cap of 2e5
+  /// gave the same labels on the real recordings; on gaplessd's probe scene one run with it had
+  /// 61 overruns in 6000 cycles and one without it none, but other runs without it had 75 and
+  /// 354 (docs/PERFORMANCE.md): the cap's effect on the daemon is not established.
   std::uint32_t candidate_budget = 10000000;
   /// Health: degraded when at least this share of markers is filled or missing.
   float degraded_share = 0.25F;
