@@ -32,6 +32,7 @@ void Loop::run(std::uint64_t cycles) noexcept {
 
 void Loop::cycle(std::uint64_t scheduled_us) noexcept {
   const std::uint64_t start = clock_.now_us();
+  const std::uint64_t cpu_start = clock_.thread_cpu_us();
   stats_.wake_late_us.add(start > scheduled_us ? start - scheduled_us : 0);
   ++stats_.cycles;
 
@@ -71,10 +72,15 @@ void Loop::cycle(std::uint64_t scheduled_us) noexcept {
     }
   }
   const std::uint64_t after_process = clock_.now_us();
+  const std::uint64_t cpu_time = clock_.thread_cpu_us() - cpu_start;
   const std::uint64_t process_time = after_process - start;
   stats_.process_us.add(process_time);
+  stats_.process_cpu_us.add(cpu_time);
   if (process_time > config_.budget_process_us) {
     ++stats_.overruns;
+    if (cpu_time > config_.budget_process_us) {
+      ++stats_.overruns_cpu;
+    }
   }
 
   if (!stats_.input_lost && start - last_input_us_ > config_.input_timeout_us) {

@@ -154,13 +154,15 @@ int self_test(long cycles) {
   loop.run(static_cast<std::uint64_t>(cycles));
   const firmware::LoopStats& s = loop.stats();
   std::printf(
-      "gaplessd self-test: cycles=%llu missed_deadlines=%llu overruns=%llu input_lost=%s "
+      "gaplessd self-test: cycles=%llu missed_deadlines=%llu overruns=%llu overruns_cpu=%llu "
+      "input_lost=%s "
       "wake_late_min=%lluus wake_late_mean=%.1fus wake_late_p50<=%lluus wake_late_p99<=%lluus "
       "wake_late_max=%lluus\n",
       static_cast<unsigned long long>(s.cycles),
       static_cast<unsigned long long>(s.missed_deadlines),
-      static_cast<unsigned long long>(s.overruns), s.input_lost ? "yes" : "no",
-      static_cast<unsigned long long>(s.wake_late_us.min()), s.wake_late_us.mean(),
+      static_cast<unsigned long long>(s.overruns), static_cast<unsigned long long>(s.overruns_cpu),
+      s.input_lost ? "yes" : "no", static_cast<unsigned long long>(s.wake_late_us.min()),
+      s.wake_late_us.mean(),
       static_cast<unsigned long long>(s.wake_late_us.quantile_upper_bound(0.5)),
       static_cast<unsigned long long>(s.wake_late_us.quantile_upper_bound(0.99)),
       static_cast<unsigned long long>(s.wake_late_us.max()));

@@ -45,22 +45,29 @@ std::string format_stats_line(const core::protocol::StatsMessage& m, const LoopS
                   loop->wake_late_us.mean(),
                   static_cast<unsigned long long>(loop->wake_late_us.quantile_upper_bound(0.5)));
   }
-  char buf[736];
+  char cpu[96] = "";
+  if (loop != nullptr) {
+    std::snprintf(cpu, sizeof cpu, "proc_cpu_p99<=%lluus proc_cpu_max=%lluus overruns_cpu=%llu ",
+                  static_cast<unsigned long long>(loop->process_cpu_us.quantile_upper_bound(0.99)),
+                  static_cast<unsigned long long>(loop->process_cpu_us.max()),
+                  static_cast<unsigned long long>(loop->overruns_cpu));
+  }
+  char buf[832];
   const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
   std::snprintf(buf, sizeof buf,
                 "gaplessd: up=%.1fs cycles=%llu frames_in=%llu processed=%llu dropped_backlog=%llu "
                 "missing=%llu out_of_order=%llu input_lost=%s(%llu events) %slate_p99<=%lluus "
-                "late_max=%lluus proc_p99<=%lluus proc_max=%lluus overruns=%llu missed=%llu "
+                "late_max=%lluus proc_p99<=%lluus proc_max=%lluus %soverruns=%llu missed=%llu "
                 "src_ok=%llu malformed=%llu bad_crc=%llu bad_version=%llu rejected=%llu "
                 "ring_overflow=%llu send_fail=%llu publish_fail=%llu last_frame=%llu",
                 static_cast<double>(m.stamp_us) / 1e6, u(m.cycles), u(m.frames_in),
                 u(m.frames_processed), u(m.frames_dropped_backlog), u(m.frames_missing),
                 u(m.frames_out_of_order), m.input_lost != 0U ? "yes" : "no", u(m.input_lost_events),
                 late, u(m.wake_late_p99_us), u(m.wake_late_max_us), u(m.process_p99_us),
-                u(m.process_max_us), u(m.overruns), u(m.missed_deadlines), u(m.source_frames_ok),
-                u(m.source_malformed), u(m.source_bad_checksum), u(m.source_bad_version),
-                u(m.source_rejected_sender), u(m.source_ring_overflow), u(m.sink_send_failures),
-                u(m.publish_failures), u(m.frame_number));
+                u(m.process_max_us), cpu, u(m.overruns), u(m.missed_deadlines),
+                u(m.source_frames_ok), u(m.source_malformed), u(m.source_bad_checksum),
+                u(m.source_bad_version), u(m.source_rejected_sender), u(m.source_ring_overflow),
+                u(m.sink_send_failures), u(m.publish_failures), u(m.frame_number));
   return buf;
 }
 

@@ -21,6 +21,13 @@ std::uint64_t MonotonicClock::now_us() noexcept {
   return (raw_ns() - epoch_ns_) / 1000U;
 }
 
+std::uint64_t MonotonicClock::thread_cpu_us() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000ULL +
+         static_cast<std::uint64_t>(ts.tv_nsec) / 1000U;
+}
+
 core::Status MonotonicClock::sleep_until(std::uint64_t deadline_us) noexcept {
   const std::uint64_t abs_ns = epoch_ns_ + deadline_us * 1000U;
   timespec ts{};

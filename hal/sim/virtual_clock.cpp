@@ -5,6 +5,7 @@ namespace hal::sim {
 std::uint64_t VirtualClock::now_us() noexcept {
   const std::uint64_t t = now_us_;
   now_us_ += cost_per_read_us_;
+  cpu_us_ += cost_per_read_us_;
   return t;
 }
 

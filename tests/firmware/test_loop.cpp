@@ -167,6 +167,41 @@ TEST_CASE("a slow step overruns, misses deadlines and the schedule resynchronise
   CHECK(s.missed_deadlines == 1);
   CHECK(rig.clock.now_us() == 50000);
   CHECK(loop.levels().fault);
+  // The work itself was slow: the CPU time exceeded the budget as well.
+  CHECK(s.overruns_cpu == s.overruns);
+  CHECK(s.process_cpu_us.max() >= 12000);
+}
+
+TEST_CASE("an overrun while the thread is not running is told apart from slow work") {
+  // A processor that does 100 us of work; on frame 2 the thread is stalled 3 ms in the middle
+  // (preempted), on frame 4 the work itself takes 3 ms.
+  class Stalling final : public firmware::FrameProcessor {
+   public:
+    explicit Stalling(hal::sim::VirtualClock& c) : clock_(c) {}
+    bool process(const core::PointFrame& in, core::MarkerFrame& out) noexcept override {
+      clock_.advance_us(in.frame_number == 4 ? 3000 : 100);
+      if (in.frame_number == 2) {
+        clock_.stall_us(3000);
+      }
+      out.frame_number = in.frame_number;
+      return true;
+    }
+
+   private:
+    hal::sim::VirtualClock& clock_;
+  };
+  Rig rig;
+  rig.load({{4000, 1}, {9000, 2}, {14000, 3}, {19000, 4}, {24000, 5}});  // one per cycle
+  Stalling proc(rig.clock);
+  firmware::Loop loop(rig.clock, rig.source, rig.sink, rig.leds, rig.watchdog, proc, {});
+  loop.run(5);
+  const auto& s = loop.stats();
+  CHECK(s.frames_processed == 5);
+  CHECK(s.overruns == 2);      // frames 2 and 4: 3.1 ms and 3 ms of wall time, budget 2 ms
+  CHECK(s.overruns_cpu == 1);  // only frame 4's CPU time exceeded it
+  CHECK(s.process_us.max() == 3100);
+  CHECK(s.process_cpu_us.max() == 3000);
+  CHECK(s.process_cpu_us.count() == 5);
 }
 
 TEST_CASE("heartbeat blinks while healthy; frame pulse marks processing cycles") {

@@ -66,12 +66,15 @@ struct LoopStats {
   std::uint64_t frames_missing = 0;          // gaps in the frame numbers
   std::uint64_t frames_out_of_order = 0;
   std::uint64_t publish_failures = 0;
-  std::uint64_t overruns = 0;          // processing exceeded its budget
+  std::uint64_t overruns = 0;          // processing exceeded its budget (wall time)
+  std::uint64_t overruns_cpu = 0;      // ... and its CPU time did too (the work itself was slow;
+                                       // overruns - overruns_cpu: the thread was not running)
   std::uint64_t missed_deadlines = 0;  // a cycle ended after the next deadline
   std::uint64_t input_lost_events = 0;
   bool input_lost = true;  // until the first frame arrives
   core::LogHistogram wake_late_us;
-  core::LogHistogram process_us;
+  core::LogHistogram process_us;      // wall time of the processing per cycle
+  core::LogHistogram process_cpu_us;  // the loop thread's CPU time in that processing
   core::LogHistogram cycle_us;
 };
 

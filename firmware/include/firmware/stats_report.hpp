@@ -44,7 +44,10 @@ class StatsPublisher final : public CycleObserver {
                                                               std::uint64_t uptime_us) noexcept;
 /// One log line (no newline), e.g. "gaplessd: cycles=... frames_in=... ...". With `loop` (the
 /// snapshot the message came from) the wake-up lateness also shows min, mean and the p50 bucket
-/// bound, which the wire message does not carry: "late_min=3us late_mean=41.2us late_p50<=64us".
+/// bound, and the processing its CPU time (p99 bucket bound, max) and the overruns whose CPU
+/// time exceeded the budget too, none of which the wire message carries:
+/// "late_min=3us late_mean=41.2us late_p50<=64us" ... "proc_cpu_p99<=64us proc_cpu_max=90us
+/// overruns_cpu=0". Overruns minus overruns_cpu are cycles the thread spent not running.
 [[nodiscard]] std::string format_stats_line(const core::protocol::StatsMessage& m,
                                             const LoopStats* loop = nullptr);
 /// Wake-up lateness in a few words for the systemd STATUS text, e.g. "late p50<=64us mean 41us
