@@ -49,8 +49,10 @@ constexpr int kLongGapReset = 20;     // the Kalman filter restarts after a long
 constexpr float kInnovAlpha = 0.05F;  // EWMA weight of the innovation mean square
 constexpr std::size_t kMaxSwapChecks = 8;
 // A candidate identified by the distance structure must also lie within this many gates of
-// the hidden marker's prediction.
-constexpr float kCandidatePredGates = 2.0F;
+// the hidden marker's prediction (a ghost near a mate fits the distances elsewhere). Measured
+// over fault seeds 1-8 and 9-16 (docs/ENGINE.md): 2 -> 4 raised the tennis means from 96.0 /
+// 98.8 % to 99.1 / 99.4 % and the others by up to 0.04 points; 6 and no bound were worse.
+constexpr float kCandidatePredGates = 4.0F;
 // Constraint tolerance below which a constraint counts for the mean-residual test (mm).
 constexpr float kTightTolMm = 20.0F;
 // Growth of a neighbour fit's expected error with the time the marker has been hidden (mm/s).
@@ -61,6 +63,15 @@ constexpr float kNeighbourDriftMmPerS = 100.0F;
 constexpr float kRecentMaxAgeS = 1.0F;
 constexpr float kRecentDriftMmPerS = 100.0F;
 constexpr float kRecentMaxR2Factor = 2.0F;
+// Near-prediction identification of a candidate the structured search left (one constraint
+// broken by skin stretch at speed): only for a marker hidden at most this long (s; the reach
+// of a longer gap's gate lets near ghosts in: without it tennis seed 1 leaked 3.04 % instead
+// of 1.36 %, with a 2-gate reach), at
+// least this many constraints checked, at most one broken, mean squared residual on the tight
+// ones at most this.
+constexpr float kNearMaxGapS = 0.1F;
+constexpr int kNearMinChecked = 3;
+constexpr float kNearMaxR2 = 1.0F;
 
 }  // namespace
 
@@ -1229,6 +1240,56 @@ void Engine::identify_candidates() noexcept {
         }
         taken[static_cast<std::size_t>(pom[m])] = 1;
         take(m, static_cast<std::size_t>(pom[m]));
+      }
+    }
+  }
+  if (model_.has_structure()) {
+    // A candidate the structured search left, in reach of exactly one hidden marker's
+    // prediction (and that marker in reach of no other candidate), that fits the marker's
+    // constraints but one: at sprint speed a skin marker stretches one distance past the
+    // model's range for a few frames after it reappears. A ghost near the hidden marker fits
+    // the tight constraints worse (the mean-residual bound) or breaks more of them.
+    std::array<std::int16_t, kMaxPoints> near_m{};
+    const int max_gap = std::max(1, static_cast<int>(std::lround(kNearMaxGapS * config_.rate_hz)));
+    for (std::size_t ci = 0; ci < nc; ++ci) {
+      near_m[ci] = -1;
+      if (taken[ci] != 0) {
+        continue;
+      }
+      int hits = 0;
+      for (std::size_t m = 0; m < n; ++m) {
+        const Track& t = tracks_[m];
+        if (t.point >= 0 || t.src == PredictionSource::kNone) {
+          continue;
+        }
+        if ((cpos[ci] - t.pred_mm).norm() <= kCandidatePredGates * t.gate_mm) {
+          ++hits;
+          near_m[ci] = static_cast<std::int16_t>(m);
+        }
+      }
+      if (hits != 1 || tracks_[static_cast<std::size_t>(near_m[ci])].since_meas > max_gap) {
+        near_m[ci] = -1;
+      }
+    }
+    for (std::size_t ci = 0; ci < nc; ++ci) {
+      if (near_m[ci] < 0) {
+        continue;
+      }
+      const auto m = static_cast<std::size_t>(near_m[ci]);
+      bool alone = true;
+      for (std::size_t cj = 0; cj < nc && alone; ++cj) {
+        alone = cj == ci || taken[cj] != 0 ||
+                (cpos[cj] - tracks_[m].pred_mm).norm() > kCandidatePredGates * tracks_[m].gate_mm;
+      }
+      if (!alone) {
+        continue;
+      }
+      int checked = 0;
+      float r2 = 0.0F;
+      const float bad = constraint_score(m, cpos[ci], &checked, &r2);
+      if (checked >= kNearMinChecked && bad <= 1.0F && r2 <= kNearMaxR2) {
+        taken[ci] = 1;
+        take(m, ci);
       }
     }
   }

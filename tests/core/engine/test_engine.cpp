@@ -558,6 +558,71 @@ TEST_CASE("a reappearing marker is judged by the distances of its last trusted s
   }
 }
 
+TEST_CASE("a briefly hidden marker that reappears stretched is identified near its prediction",
+          "[engine][candidates]") {
+  // Four anchors on the axes around a skin marker (S, constraints of 2 mm spread to each
+  // anchor). S is hidden for three frames and reappears 12 mm further from A0 than it was:
+  // outside its gate, and the distance to A0 breaks the model's tolerance (the structured
+  // search needs every constraint), the other three fit. Exactly one hidden marker can reach
+  // it, so it is S. A point that breaks two constraints (a reflection off to the side) is not.
+  core::engine::MarkerModel model;
+  for (const char* n : {"A0", "A1", "A2", "A3", "S"}) {
+    REQUIRE(model.add_marker(n) == core::Status::kOk);
+  }
+  model.noise_mm = 0.3F;
+  const Vec3f base(0, 0, 1000);
+  const std::vector<Vec3f> anchors = {base + Vec3f(50, 0, 0), base + Vec3f(0, 50, 0),
+                                      base + Vec3f(0, 0, 50), base + Vec3f(0, 0, -50)};
+  for (MarkerIndex i = 0; i < 4; ++i) {
+    for (MarkerIndex j = i + 1; j < 4; ++j) {
+      REQUIRE(model.add_constraint(i, j, (anchors[i] - anchors[j]).norm(), 0.5F) ==
+              core::Status::kOk);
+    }
+    REQUIRE(model.add_constraint(i, 4, 50.0F, 2.0F) == core::Status::kOk);
+  }
+  model.extent_mm = 300.0F;
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(5);
+  fb.ids.assign(5, 0);  // anonymous: geometry only
+  std::vector<Vec3f> pos = anchors;
+  pos.push_back(base);
+  int f = 0;
+  auto step = [&]() {
+    r.engine->step(fb.build(pos, static_cast<std::uint64_t>(++f), &r.truth), r.out);
+  };
+  for (int k = 0; k < 40; ++k) {
+    step();
+    REQUIRE(r.correct(4));
+  }
+  fb.hidden[4] = true;
+  for (int k = 0; k < 3; ++k) {
+    step();
+  }
+  const Vec3f last = base;
+  SECTION("the marker itself, one constraint stretched: labeled from its first frame back") {
+    fb.hidden[4] = false;
+    pos[4] = base + Vec3f(-12, 0, 0);  // d(A0) 62 mm: e ~ 1.6; d(A1..A3) +1.4 mm
+    for (int k = 0; k < 10; ++k) {
+      step();
+      INFO("frame after reappearance " << k);
+      if (k == 0) {
+        // Outside the gate: pass 2 could not take it; the candidate stage did.
+        CHECK((pos[4] - r.engine->predicted_mm(4)).norm() > r.engine->gate_mm(4));
+      }
+      CHECK(r.correct(4));
+    }
+  }
+  SECTION("a reflection that breaks two constraints stays unlabeled") {
+    fb.ghosts.push_back(last + Vec3f(-9, -9, 0));  // d(A0), d(A1) ~ +8.6 mm: e ~ 1.1 each
+    for (int k = 0; k < 10; ++k) {
+      step();
+      INFO("frame with the reflection " << k);
+      CHECK(r.engine->assigned_point(4) < 0);
+    }
+  }
+}
+
 TEST_CASE("dropped input frames advance the predictions", "[engine][states]") {
   Scene s = two_bodies();
   s.bodies[0].vel_mm_per_frame = Vec3f(6.0F, 0, 0);  // 1.2 m/s

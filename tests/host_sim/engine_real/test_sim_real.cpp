@@ -68,7 +68,7 @@ TEST_CASE("sim on a 240 Hz kneel-to-prone capture with the default faults", "[si
       simulate("aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d",
                engine::FaultProfile{});
   const engine::SimResult& r = run.result;
-  // Target 99.9 %: met (measured 99.977 %, seed 1).
+  // Target 99.9 %: met (measured 99.992 %, seed 1).
   CHECK(r.accuracy >= 0.9995);
   CHECK(r.ghost_leakage <= 0.001);  // target met (0 of 607)
   CHECK(r.long_swaps == 0);         // target met
@@ -91,8 +91,9 @@ TEST_CASE("sim on a 250 Hz sprint and a 60 Hz walk with the default faults", "[s
     const char* rel;
     double min_accuracy;
   };
-  // Target 99.9 %: met on the walk (measured 99.93 %), NOT on the sprint (99.84 %).
-  for (const Case c : {Case{"keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 0.998},
+  // Target 99.9 %: met on both (measured seed 1: sprint 99.909 %, 15 of 16527 unlabeled;
+  // walk 99.947 %).
+  for (const Case c : {Case{"keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 0.999},
                        Case{"opensim-org+opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/"
                             "subject01_walk.trc",
                             0.999}}) {
@@ -115,13 +116,13 @@ TEST_CASE("sim on a 50 Hz tennis serve (fast arm, low rate) with the default fau
       simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
                engine::FaultProfile{})
           .result;
-  // The hardest case here: 50 Hz, racket arm moving up to ~20 cm per frame. Seed 1: 98.66 %
-  // (target 99.9 %: NOT met), ghost leakage 1.36 % (target 0.1 %: NOT met), 4 swaps > 10
-  // frames (target 0: NOT met). The serve depends strongly on the faults drawn: seeds 1-8
-  // give 89.1-99.5 % (mean 96.5 %; docs/ENGINE.md).
-  CHECK(r.accuracy >= 0.985);
+  // The hardest case here: 50 Hz, racket arm moving up to ~20 cm per frame. Seed 1: 99.38 %
+  // (target 99.9 %: NOT met), ghost leakage 1.43 % (target 0.1 %: NOT met), 2 swaps > 10
+  // frames (target 0: NOT met). The serve depends on the faults drawn: seeds 1-8 give
+  // 95.8-99.8 % (mean 99.06 %), seeds 9-16 98.9-99.9 % (mean 99.40 %; docs/ENGINE.md).
+  CHECK(r.accuracy >= 0.99);
   CHECK(r.ghost_leakage <= 0.015);
-  CHECK(r.long_swaps <= 5);
+  CHECK(r.long_swaps <= 2);
 }
 
 TEST_CASE("identification from scratch with a model learned from another part of the trial",
@@ -139,9 +140,9 @@ TEST_CASE("identification from scratch with a model learned from another part of
     const engine::SimResult r = simulate(c.rel, no_faults(), c.split, c.split).result;
     CHECK(r.first_correct_ms >= 0.0);
     CHECK(r.first_correct_ms <= 500.0);
-    // Measured without faults: tennis 99.54 %, sprint 97.88 % (a model from 0.64 s of
-    // sprinting does not cover every pose of the second half; a few labels go wrong later).
-    CHECK(r.accuracy_after_start >= 0.975);
+    // Measured without faults, from the first fully correct frame on: tennis 99.89 %, sprint
+    // 99.96 % (over all samples 99.80 % and 99.92 %).
+    CHECK(r.accuracy_after_start >= 0.995);
   }
 }
 
@@ -174,7 +175,7 @@ TEST_CASE("lag N: look-back corrections raise the identification of the lagged o
   };
   // 40 ms of lag at 250 Hz (sprint) and 100 ms at 60 Hz (walk): candidates identified late and
   // points a hidden marker took back in pass 2 are labeled back in the held frames. Measured
-  // (default faults, seed 1): sprint 99.84 % -> 99.96 %, walk 99.88 % -> 100 %.
+  // (default faults, seed 1): sprint 99.91 % -> 99.99 %, walk 99.95 % -> 100 %.
   for (const Case c : {Case{"keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 10, 0.9993},
                        Case{"opensim-org+opensim-models/Pipelines/Gait10dof18musc/"
                             "ExperimentalData/subject01_walk.trc",
