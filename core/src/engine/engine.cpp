@@ -57,6 +57,14 @@ constexpr float kCandidatePredGates = 4.0F;
 constexpr float kTightTolMm = 20.0F;
 // Growth of a neighbour fit's expected error with the time the marker has been hidden (mm/s).
 constexpr float kNeighbourDriftMmPerS = 100.0F;
+// The neighbour fit is corrected by the distance constraints to measured neighbours: those
+// with std at most this (mm) while the marker has been hidden less than the time below (s),
+// all of them after. Pooled over fault seeds 1-8 (docs/ENGINE.md), against no correction:
+// walk 100-200 ms 16.5 -> 12.9 mm, 200-500 ms 40.8 -> 15.4 mm; sprint 200-500 ms 61.9 ->
+// 34.1 mm; kneel 0.5-1 s 16.4 -> 10.3 mm. Tight only: short gaps as good, long gaps worse;
+// all from the start: kneel and tennis 100-200 ms worse (7.0 and 25.4 mm vs 6.6 and 22.2).
+constexpr float kNeighbourTightStdMm = 3.0F;
+constexpr float kNeighbourAllAfterS = 0.1F;
 // Recent-distance test (check_consistency): a reference older than this tells nothing (s);
 // distances drift against it at this rate while the marker is hidden (mm/s); no second chance
 // for a point whose mean residual on the tight constraints exceeds this many times the limit.
@@ -514,6 +522,27 @@ bool Engine::neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const n
     return false;
   }
   *pos = fit.transform.apply(t.last_meas_mm);
+  // The fit carries the marker with neighbours that may sit on other segments (a joint bends
+  // while it is hidden): the study's distance correction then pulls it back to the distances
+  // it must keep. Early in a gap only the tight (same-segment) constraints; later all of them.
+  const bool all = static_cast<float>(t.since_meas) / config_.rate_hz >= kNeighbourAllAfterS;
+  dsp::NeighbourList list;
+  for (const Neighbor& nb : adj_[m]) {
+    const int p = tracks_[nb.other].point;
+    if (p < 0 || (!all && nb.std_mm > kNeighbourTightStdMm)) {
+      continue;
+    }
+    dsp::DistanceConstraint c;
+    c.neighbour_mm = pts_[static_cast<std::size_t>(p)];
+    c.mean_mm = nb.mean_mm;
+    c.std_mm = nb.std_mm;
+    if (list.push_back(c) != Status::kOk) {
+      break;
+    }
+  }
+  if (!list.empty()) {
+    *pos = dsp::correct_distances(*pos, list).pos_mm;
+  }
   // Skin markers drift against their neighbours while hidden: the error grows with the gap.
   *err = model_.noise_mm + 2.0F * fit.rms_residual_mm +
          kNeighbourDriftMmPerS * static_cast<float>(t.since_meas) / config_.rate_hz;

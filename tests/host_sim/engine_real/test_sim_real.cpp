@@ -80,7 +80,7 @@ TEST_CASE("sim on a 240 Hz kneel-to-prone capture with the default faults", "[si
     REQUIRE(b->n_cluster > 0);
     CHECK(b->cluster_rmse_mm <= 5.0);
   }
-  // Against the study's baseline at 100-200 ms: target 3x; met (measured 3.5x).
+  // Against the study's baseline at 100-200 ms: target 3x; met (measured 6.1x).
   const engine::Bucket* b = bucket(r, "100-200 ms");
   REQUIRE(b->n > 0);
   CHECK(b->base_rmse_mm / b->rmse_mm >= 3.0);
@@ -91,7 +91,7 @@ TEST_CASE("sim on a 250 Hz sprint and a 60 Hz walk with the default faults", "[s
     const char* rel;
     double min_accuracy;
   };
-  // Target 99.9 %: met on both (measured seed 1: sprint 99.909 %, 15 of 16527 unlabeled;
+  // Target 99.9 %: met on both (measured seed 1: sprint 99.903 %, 16 of 16527 unlabeled;
   // walk 99.947 %).
   for (const Case c : {Case{"keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 0.999},
                        Case{"opensim-org+opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/"
@@ -106,7 +106,7 @@ TEST_CASE("sim on a 250 Hz sprint and a 60 Hz walk with the default faults", "[s
     const engine::Bucket* b = bucket(r, "200-500 ms");
     REQUIRE(b != nullptr);
     REQUIRE(b->n > 0);
-    CHECK(b->base_rmse_mm / b->rmse_mm >= 3.0);  // measured 7.2x / 8.4x
+    CHECK(b->base_rmse_mm / b->rmse_mm >= 3.0);  // measured 12.3x / 25.5x
   }
 }
 
@@ -116,13 +116,14 @@ TEST_CASE("sim on a 50 Hz tennis serve (fast arm, low rate) with the default fau
       simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
                engine::FaultProfile{})
           .result;
-  // The hardest case here: 50 Hz, racket arm moving up to ~20 cm per frame. Seed 1: 99.38 %
-  // (target 99.9 %: NOT met), ghost leakage 1.43 % (target 0.1 %: NOT met), 2 swaps > 10
-  // frames (target 0: NOT met). The serve depends on the faults drawn: seeds 1-8 give
-  // 95.8-99.8 % (mean 99.06 %), seeds 9-16 98.9-99.9 % (mean 99.40 %; docs/ENGINE.md).
-  CHECK(r.accuracy >= 0.99);
+  // The hardest case here: 50 Hz, racket arm moving up to ~20 cm per frame. Seed 1: 99.82 %
+  // (target 99.9 %: NOT met), ghost leakage 1.36 % (target 0.1 %: NOT met), no swap > 10
+  // frames (target met on seed 1; 0-9 over seeds 1-8). The serve depends on the faults drawn:
+  // seeds 1-8 give 95.8-99.8 % (mean 98.91 %), seeds 9-16 99.0-99.9 % (mean 99.46 %;
+  // docs/ENGINE.md).
+  CHECK(r.accuracy >= 0.995);
   CHECK(r.ghost_leakage <= 0.015);
-  CHECK(r.long_swaps <= 2);
+  CHECK(r.long_swaps <= 1);
 }
 
 TEST_CASE("identification from scratch with a model learned from another part of the trial",
@@ -175,7 +176,7 @@ TEST_CASE("lag N: look-back corrections raise the identification of the lagged o
   };
   // 40 ms of lag at 250 Hz (sprint) and 100 ms at 60 Hz (walk): candidates identified late and
   // points a hidden marker took back in pass 2 are labeled back in the held frames. Measured
-  // (default faults, seed 1): sprint 99.91 % -> 99.99 %, walk 99.95 % -> 100 %.
+  // (default faults, seed 1): sprint 99.90 % -> 99.99 %, walk 99.95 % -> 100 %.
   for (const Case c : {Case{"keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 10, 0.9993},
                        Case{"opensim-org+opensim-models/Pipelines/Gait10dof18musc/"
                             "ExperimentalData/subject01_walk.trc",
