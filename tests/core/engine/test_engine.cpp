@@ -623,6 +623,71 @@ TEST_CASE("a briefly hidden marker that reappears stretched is identified near i
   }
 }
 
+TEST_CASE("a hidden marker's neighbour fit is pulled back to its same-segment distances",
+          "[engine][predict]") {
+  // Thigh markers A0..A4 stay put; the shank (B0..B2 and the skin marker S) swings about the
+  // knee while S is hidden. S's constraint neighbours are the shank markers (tight) and the
+  // thigh markers (loose: the knee bends), so the rigid fit of its neighbours leans on the
+  // still thigh and leaves S short of where the shank took it. The correction by the tight
+  // distances moves it with the shank.
+  const Vec3f knee(0, 0, 1000);
+  const std::vector<Vec3f> thigh = {Vec3f(50, 0, 200), Vec3f(-50, 30, 250), Vec3f(0, -40, 150),
+                                    Vec3f(30, 50, 300), Vec3f(-30, -30, 350)};
+  const std::vector<Vec3f> shank = {Vec3f(40, 0, -200), Vec3f(-40, 20, -250), Vec3f(10, -50, -220),
+                                    Vec3f(0, 60, -300)};  // B0, B1, B2, S
+  auto positions = [&](float angle_rad) {
+    const Eigen::Matrix3f r = Eigen::AngleAxisf(angle_rad, Vec3f::UnitX()).toRotationMatrix();
+    std::vector<Vec3f> p;
+    for (const Vec3f& a : thigh) {
+      p.push_back(knee + a);
+    }
+    for (const Vec3f& b : shank) {
+      p.push_back(knee + r * b);
+    }
+    return p;  // A0..A4 B0 B1 B2 S
+  };
+  core::engine::MarkerModel model;
+  for (const char* n : {"A0", "A1", "A2", "A3", "A4", "B0", "B1", "B2", "S"}) {
+    REQUIRE(model.add_marker(n) == core::Status::kOk);
+  }
+  model.noise_mm = 0.3F;
+  const std::vector<Vec3f> p0 = positions(0.0F);
+  for (MarkerIndex i = 0; i < 9; ++i) {
+    for (MarkerIndex j = i + 1; j < 9; ++j) {
+      const bool same = (i < 5) == (j < 5);
+      if (same || j == 8) {
+        REQUIRE(model.add_constraint(i, j, (p0[i] - p0[j]).norm(), same ? 0.5F : 20.0F) ==
+                core::Status::kOk);
+      }
+    }
+  }
+  model.extent_mm = 800.0F;
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(9);
+  int f = 0;
+  float angle = 0.0F;
+  auto step = [&]() {
+    r.engine->step(fb.build(positions(angle), static_cast<std::uint64_t>(++f), &r.truth), r.out);
+  };
+  for (int k = 0; k < 30; ++k) {
+    step();
+    REQUIRE(r.correct(8));
+  }
+  fb.hidden[8] = true;
+  for (int k = 0; k < 12; ++k) {  // 60 ms hidden, the shank swings 6 degrees (S moves ~33 mm)
+    angle += 0.5F * 3.14159265F / 180.0F;
+    step();
+  }
+  REQUIRE(r.engine->prediction_source(8) == core::engine::PredictionSource::kNeighbours);
+  const Vec3f truth = positions(angle)[8];
+  const float moved = (truth - p0[8]).norm();
+  const float err = (r.engine->predicted_mm(8) - truth).norm();
+  INFO("S moved " << moved << " mm; prediction error " << err << " mm");
+  REQUIRE(moved > 25.0F);
+  CHECK(err < 0.15F * moved);  // measured 2.9 mm; 6.7 mm without the correction
+}
+
 TEST_CASE("dropped input frames advance the predictions", "[engine][states]") {
   Scene s = two_bodies();
   s.bodies[0].vel_mm_per_frame = Vec3f(6.0F, 0, 0);  // 1.2 m/s
