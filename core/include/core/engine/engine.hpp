@@ -4,13 +4,14 @@
 //   2. pass 1: markers measured in the previous frame are associated with the points (gates from
 //      noise + 1-frame prediction error, global assignment per connected component);
 //   3. the best prediction for every other marker: rigid cluster fit (>= 3 members visible now),
-//      else own history corrected by distance constraints to visible neighbours, else own history;
+//      else a rigid fit of its constraint neighbours corrected by their distances, else own
+//      history corrected by distance constraints to visible neighbours, else own history;
 //   4. pass 2: those markers are associated with the remaining points (gate grows with the gap,
 //      capped);
 //   5. swap repair (source ids exchanged between two markers; distance constraints broken by two
-//      markers that fit when exchanged), ghost rules, candidate tracks (unconfirmed, confirmed
-//      over a few frames by the model's distance structure), identification from scratch when
-//      nothing is tracked;
+//      markers that fit when exchanged), ghost rules, candidate tracks (unconfirmed, identified
+//      by the model's distance structure, or near the prediction of the one briefly hidden
+//      marker that can reach them), identification from scratch when nothing is tracked;
 //   6. output: measured (optionally Kalman-smoothed), predicted, blended after reappearance (the
 //      study's n-frame rule), missing.
 // Callers: firmware (through a FrameProcessor), LaggedEngine, host_sim (clean, sim, demo), tests.
