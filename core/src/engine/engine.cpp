@@ -368,36 +368,8 @@ void Engine::own_prediction(Track& t, int advance) noexcept {
 
 void Engine::best_prediction(std::size_t m) noexcept {
   Track& t = tracks_[m];
-  if (t.since_meas == advance_) {
-    // Measured in the previous frame: the rigid and neighbour snapshots of that frame (the
-    // members and neighbours measured then, where they were). update_tracks also keeps them
-    // every frame (the recent-distance test needs them while a marker stays measured); this
-    // recomputes the same values. Before this frame's update a track measured in the same
-    // frame as this one has the same since_meas and its last_meas_mm is its point of then.
-    const auto same_frame = [&](std::size_t o) {
-      return tracks_[o].state != TrackState::kUnseen && tracks_[o].since_meas == t.since_meas;
-    };
-    t.nsnap_mask = 0;
-    for (std::size_t k = 0; k < adj_[m].size(); ++k) {
-      const std::size_t o = adj_[m][k].other;
-      if (same_frame(o)) {
-        t.nsnap_mm[k] = tracks_[o].last_meas_mm;
-        t.nsnap_mask |= 1U << k;
-      }
-    }
-    const int c = cluster_of_[m];
-    if (c >= 0) {
-      const Cluster& cl = model_.clusters[static_cast<std::size_t>(c)];
-      t.snap_mask = 0;
-      for (std::size_t i = 0; i < cl.members.size(); ++i) {
-        const std::size_t o = cl.members[i];
-        if (same_frame(o)) {
-          t.snap_mm[i] = tracks_[o].last_meas_mm;
-          t.snap_mask |= 1U << i;
-        }
-      }
-    }
-  }
+  // The rigid and neighbour snapshots (members and neighbours at the marker's last measured
+  // frame) are kept by update_tracks every frame the marker is measured.
   if (!t.avp.frozen() && t.avp.size() > 0) {
     (void)t.avp.freeze();
   }
