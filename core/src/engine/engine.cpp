@@ -72,11 +72,10 @@ constexpr float kRecentMaxAgeS = 1.0F;
 constexpr float kRecentDriftMmPerS = 100.0F;
 constexpr float kRecentMaxR2Factor = 2.0F;
 // Near-prediction identification of a candidate the structured search left (one constraint
-// broken by skin stretch at speed): only for a marker hidden at most this long (s; the reach
-// of a longer gap's gate lets near ghosts in: without it tennis seed 1 leaked 3.04 % instead
-// of 1.36 %, with a 2-gate reach), at
-// least this many constraints checked, at most one broken, mean squared residual on the tight
-// ones at most this.
+// broken by skin stretch at speed): only for a marker hidden at most kNearMaxGapS (the reach
+// of a longer gap's gate lets near ghosts in: without the bound tennis seed 1 leaked 3.04 %
+// instead of 1.36 %, with a 2-gate reach), with at least kNearMinChecked constraints checked,
+// at most one broken, and a mean squared residual on the tight ones of at most kNearMaxR2.
 constexpr float kNearMaxGapS = 0.1F;
 constexpr int kNearMinChecked = 3;
 constexpr float kNearMaxR2 = 1.0F;
