@@ -189,6 +189,7 @@ void Engine::reset() noexcept {
     t.nsnap_mask = 0;
     t.tsnap_mask = 0;
     t.last_established = false;
+    t.weak = false;
     t.innov_ms_mm2 = 0.0F;
     t.since_acquired = 0;
     t.run = 0;
@@ -476,7 +477,7 @@ bool Engine::neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const n
   std::array<Vec3f, kMaxNeighbors> obs{};
   std::size_t n = 0;
   for (std::size_t k = 0; k < adj_[m].size(); ++k) {
-    const int p = tracks_[adj_[m][k].other].point;
+    const int p = tracks_[adj_[m][k].other].weak ? -1 : tracks_[adj_[m][k].other].point;
     if (p >= 0 && (t.nsnap_mask & (1U << k)) != 0U) {
       ref[n] = t.nsnap_mm[k];
       obs[n] = pts_[static_cast<std::size_t>(p)];
@@ -499,7 +500,7 @@ bool Engine::neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const n
   const bool all = static_cast<float>(t.since_meas) / config_.rate_hz >= kNeighbourAllAfterS;
   dsp::NeighbourList list;
   for (const Neighbor& nb : adj_[m]) {
-    const int p = tracks_[nb.other].point;
+    const int p = tracks_[nb.other].weak ? -1 : tracks_[nb.other].point;
     if (p < 0 || (!all && nb.std_mm > kNeighbourTightStdMm)) {
       continue;
     }
@@ -525,7 +526,7 @@ bool Engine::constraint_prediction(std::size_t m, Vec3f* pos, float* err) const 
   dsp::NeighbourList list;
   float max_std = 0.0F;
   for (const Neighbor& nb : adj_[m]) {
-    const int p = tracks_[nb.other].point;
+    const int p = tracks_[nb.other].weak ? -1 : tracks_[nb.other].point;
     if (p < 0) {
       continue;
     }
@@ -1340,6 +1341,10 @@ void Engine::identify_candidates() noexcept {
     if (target < n) {
       take(target, ci);
       taken[ci] = 1;
+      // No constraint neighbour vouches for it: until one is measured beside it, it is not a
+      // reference for its neighbours' predictions (a lost marker that took a far ghost would
+      // drag them along: tennis serve LTOE, 2.1 m).
+      tracks_[target].weak = model_.has_structure() && !adj_[target].empty();
     }
   }
   for (std::size_t ci = 0; ci < nc; ++ci) {
@@ -1470,6 +1475,14 @@ void Engine::update_tracks() noexcept {
         t.source_id = sids_[p];  // continued elsewhere when it changed
       }
       t.last_meas_mm = z;
+      if (t.weak) {
+        for (const Neighbor& nb : adj_[m]) {
+          if (tracks_[nb.other].point >= 0 && !tracks_[nb.other].weak) {
+            t.weak = false;  // a constraint neighbour is measured beside it: a reference again
+            break;
+          }
+        }
+      }
       t.since_meas = 0;
       t.since_acquired = (fresh || t.gap_before > 0) ? 0 : t.since_acquired + 1;
       t.run = (fresh || t.gap_before > 0) ? 1 : t.run + 1;

@@ -688,6 +688,65 @@ TEST_CASE("a hidden marker's neighbour fit is pulled back to its same-segment di
   CHECK(err < 0.15F * moved);  // measured 2.9 mm; 6.7 mm without the correction
 }
 
+TEST_CASE("a marker identified with no neighbour measured does not drag its neighbours",
+          "[engine][predict]") {
+  // A, B, E are a scalene triangle of constraints, C, D, F another one 300 mm away. A is
+  // hidden long enough to be lost, then B and E are hidden too; a point appears 1 m from A
+  // (near C). A, lost and with no neighbour measured, takes it (nearest to its last
+  // position); B's prediction must not follow A's distance to it.
+  core::engine::MarkerModel model;
+  for (const char* n : {"A", "B", "E", "C", "D", "F"}) {
+    REQUIRE(model.add_marker(n) == core::Status::kOk);
+  }
+  model.noise_mm = 0.3F;
+  const std::vector<Vec3f> pos = {Vec3f(0, 0, 1000),   Vec3f(50, 0, 1000),   Vec3f(10, 80, 1000),
+                                  Vec3f(0, 300, 1000), Vec3f(60, 300, 1000), Vec3f(-20, 400, 1000)};
+  for (MarkerIndex base : {MarkerIndex{0}, MarkerIndex{3}}) {
+    for (MarkerIndex i = base; i < base + 3; ++i) {
+      for (MarkerIndex j = static_cast<MarkerIndex>(i + 1); j < base + 3; ++j) {
+        REQUIRE(model.add_constraint(i, j, (pos[i] - pos[j]).norm(), 0.5F) == core::Status::kOk);
+      }
+    }
+  }
+  model.extent_mm = 1500.0F;
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(6);
+  int f = 0;
+  auto step = [&]() {
+    r.engine->step(fb.build(pos, static_cast<std::uint64_t>(++f), &r.truth), r.out);
+  };
+  for (int k = 0; k < 40; ++k) {
+    step();
+    REQUIRE(r.correct(0));
+    REQUIRE(r.correct(1));
+  }
+  fb.hidden[0] = true;
+  for (int k = 0; k < 420; ++k) {  // 2.1 s: beyond the 2 s of own-history prediction
+    step();
+  }
+  REQUIRE(r.engine->track_state(0) == core::engine::TrackState::kLost);
+  fb.hidden[1] = true;
+  fb.hidden[2] = true;
+  for (int k = 0; k < 20; ++k) {
+    step();
+  }
+  REQUIRE(r.engine->has_prediction(1));
+  fb.ghosts.push_back(Vec3f(-900, 400, 1000));  // 985 mm from A, 900 mm from C
+  for (int k = 0; k < 5; ++k) {
+    step();
+  }
+  // The scene as built: A took the far point (that is the fallback's known weakness) ...
+  const int pa = r.engine->assigned_point(0);
+  REQUIRE(pa >= 0);
+  REQUIRE(r.truth[static_cast<std::size_t>(pa)] == -1);
+  // ... and B's prediction stays where B is instead of 50 mm from that point.
+  REQUIRE(r.engine->has_prediction(1));
+  const float err = (r.engine->predicted_mm(1) - pos[1]).norm();
+  INFO("B's prediction is " << err << " mm from B");
+  CHECK(err < 20.0F);
+}
+
 TEST_CASE("dropped input frames advance the predictions", "[engine][states]") {
   Scene s = two_bodies();
   s.bodies[0].vel_mm_per_frame = Vec3f(6.0F, 0, 0);  // 1.2 m/s

@@ -153,12 +153,14 @@ TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real
     const char* rel;
     int lag;
   };
-  // 100 ms of lag at 240 Hz and at 60 Hz. Measured: 3.9x (3.02 -> 0.77 mm) and 3.4x.
+  // 100 ms of lag at 240 Hz, 60 Hz and 50 Hz. Measured: 3.9x (3.02 -> 0.77 mm), 3.5x and
+  // 2.1x (tennis, 7.55 -> 3.55 mm).
   for (const Case c :
        {Case{"aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24},
         Case{"opensim-org+opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/"
              "subject01_walk.trc",
-             6}}) {
+             6},
+        Case{"kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d", 5}}) {
     INFO(c.rel);
     const engine::SimResult r = simulate(c.rel, engine::FaultProfile{}, 0, 0, c.lag).result;
     REQUIRE(r.short_gap_n > 0);

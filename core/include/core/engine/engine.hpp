@@ -247,6 +247,7 @@ class Engine {
     std::uint64_t tsnap_frame = 0;  // input frame number of the trusted snapshot
     bool last_established = false;  // the last measurement was an established, clean one
     bool clean = false;             // this frame's point fits the model (strict rule)
+    bool weak = false;  // identified with no constraint neighbour measured: not a reference yet
   };
   struct Candidate {
     Vec3f pos_mm = Vec3f::Zero();
