@@ -65,6 +65,7 @@ constexpr float kNeighbourDriftMmPerS = 100.0F;
 // all from the start: kneel and tennis 100-200 ms worse (7.0 and 25.4 mm vs 6.6 and 22.2).
 constexpr float kNeighbourTightStdMm = 3.0F;
 constexpr float kNeighbourAllAfterS = 0.1F;
+constexpr float kNoStdLimit = 1.0e30F;  // measured_constraints: every constraint
 // Recent-distance test (check_consistency): a reference older than this tells nothing (s);
 // distances drift against it at this rate while the marker is hidden (mm/s); no second chance
 // for a point whose mean residual on the tight constraints exceeds this many times the limit.
@@ -477,7 +478,7 @@ bool Engine::neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const n
   std::array<Vec3f, kMaxNeighbors> obs{};
   std::size_t n = 0;
   for (std::size_t k = 0; k < adj_[m].size(); ++k) {
-    const int p = tracks_[adj_[m][k].other].weak ? -1 : tracks_[adj_[m][k].other].point;
+    const int p = reference_point(adj_[m][k].other);
     if (p >= 0 && (t.nsnap_mask & (1U << k)) != 0U) {
       ref[n] = t.nsnap_mm[k];
       obs[n] = pts_[static_cast<std::size_t>(p)];
@@ -499,19 +500,7 @@ bool Engine::neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const n
   // it must keep. Early in a gap only the tight (same-segment) constraints; later all of them.
   const bool all = static_cast<float>(t.since_meas) / config_.rate_hz >= kNeighbourAllAfterS;
   dsp::NeighbourList list;
-  for (const Neighbor& nb : adj_[m]) {
-    const int p = tracks_[nb.other].weak ? -1 : tracks_[nb.other].point;
-    if (p < 0 || (!all && nb.std_mm > kNeighbourTightStdMm)) {
-      continue;
-    }
-    dsp::DistanceConstraint c;
-    c.neighbour_mm = pts_[static_cast<std::size_t>(p)];
-    c.mean_mm = nb.mean_mm;
-    c.std_mm = nb.std_mm;
-    if (list.push_back(c) != Status::kOk) {
-      break;
-    }
-  }
+  (void)measured_constraints(m, all ? kNoStdLimit : kNeighbourTightStdMm, &list);
   if (!list.empty()) {
     *pos = dsp::correct_distances(*pos, list).pos_mm;
   }
@@ -521,24 +510,30 @@ bool Engine::neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const n
   return true;
 }
 
-bool Engine::constraint_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept {
-  const Track& t = tracks_[m];
-  dsp::NeighbourList list;
+float Engine::measured_constraints(std::size_t m, float max_std_mm,
+                                   dsp::NeighbourList* list) const noexcept {
   float max_std = 0.0F;
   for (const Neighbor& nb : adj_[m]) {
-    const int p = tracks_[nb.other].weak ? -1 : tracks_[nb.other].point;
-    if (p < 0) {
+    const int p = reference_point(nb.other);
+    if (p < 0 || nb.std_mm > max_std_mm) {
       continue;
     }
     dsp::DistanceConstraint c;
     c.neighbour_mm = pts_[static_cast<std::size_t>(p)];
     c.mean_mm = nb.mean_mm;
     c.std_mm = nb.std_mm;
-    max_std = std::max(max_std, nb.std_mm);
-    if (list.push_back(c) != Status::kOk) {
+    if (list->push_back(c) != Status::kOk) {
       break;
     }
+    max_std = std::max(max_std, nb.std_mm);
   }
+  return max_std;
+}
+
+bool Engine::constraint_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept {
+  const Track& t = tracks_[m];
+  dsp::NeighbourList list;
+  const float max_std = measured_constraints(m, kNoStdLimit, &list);
   if (list.empty()) {
     return false;
   }

@@ -26,6 +26,7 @@
 #include <cstdint>
 
 #include "core/dsp/blend.hpp"
+#include "core/dsp/distance_constraints.hpp"
 #include "core/dsp/kalman.hpp"
 #include "core/dsp/predict.hpp"
 #include "core/engine/assignment.hpp"
@@ -270,6 +271,15 @@ class Engine {
   void best_prediction(std::size_t m) noexcept;
   bool rigid_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
   bool constraint_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
+  /// The point a constraint neighbour holds this frame as a reference, -1 when none (hidden,
+  /// or weak: identified with none of its own neighbours measured).
+  [[nodiscard]] int reference_point(std::size_t o) const noexcept {
+    return tracks_[o].weak ? -1 : tracks_[o].point;
+  }
+  /// Marker m's constraints to the reference points of this frame, those with std at most
+  /// max_std_mm; returns the largest std taken (0 when none).
+  float measured_constraints(std::size_t m, float max_std_mm,
+                             dsp::NeighbourList* list) const noexcept;
   bool neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
   void repair_swaps() noexcept;
   void exchange_points(std::size_t a, std::size_t b) noexcept;
