@@ -389,6 +389,9 @@ SimResult score_outputs(const Recording& truth, const std::vector<int>& model_in
   r.ghost_leakage = r.ghost_points > 0
                         ? static_cast<double>(r.ghosts_leaked) / static_cast<double>(r.ghost_points)
                         : 0.0;
+  r.ghost_leakage_output = r.frames * r.markers > 0 ? static_cast<double>(r.ghosts_leaked) /
+                                                          static_cast<double>(r.frames * r.markers)
+                                                    : 0.0;
   for (std::size_t b = 0; b < kNumBuckets; ++b) {
     Bucket bk;
     bk.label = kBuckets[b].label;
@@ -474,8 +477,11 @@ std::string summary_table(const SimResult& r) {
                 "| accuracy after first fully correct frame | %.4f %% (first at %.0f ms) |\n",
                 100.0 * r.accuracy_after_start, r.first_correct_ms);
   o << buf;
-  std::snprintf(buf, sizeof buf, "| ghost leakage | %.4f %% (%zu / %zu) |\n",
-                100.0 * r.ghost_leakage, r.ghosts_leaked, r.ghost_points);
+  std::snprintf(buf, sizeof buf,
+                "| ghost leakage | %.4f %% of the ghost points (%zu / %zu); %.4f %% of the output "
+                "samples (%zu / %zu) |\n",
+                100.0 * r.ghost_leakage, r.ghosts_leaked, r.ghost_points,
+                100.0 * r.ghost_leakage_output, r.ghosts_leaked, r.frames * r.markers);
   o << buf;
   std::snprintf(buf, sizeof buf, "| swaps > 10 frames | %zu (longest %zu frames) |\n", r.long_swaps,
                 r.longest_swap_frames);
@@ -557,7 +563,9 @@ std::string result_json(const SimResult& r) {
     << ",\n  \"correct\": " << r.correct << ",\n  \"wrong\": " << r.wrong
     << ",\n  \"unlabeled\": " << r.unlabeled << ",\n  \"ghost_points\": " << r.ghost_points
     << ",\n  \"ghosts_leaked\": " << r.ghosts_leaked
-    << ",\n  \"ghost_leakage\": " << r.ghost_leakage << ",\n  \"long_swaps\": " << r.long_swaps
+    << ",\n  \"ghost_leakage\": " << r.ghost_leakage
+    << ",\n  \"ghost_leakage_output\": " << r.ghost_leakage_output
+    << ",\n  \"long_swaps\": " << r.long_swaps
     << ",\n  \"longest_swap_frames\": " << r.longest_swap_frames
     << ",\n  \"swaps_injected\": " << r.swaps_injected
     << ",\n  \"swaps_repaired\": " << r.swaps_repaired << ",\n  \"relabels\": " << r.relabels

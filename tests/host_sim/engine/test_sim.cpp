@@ -100,6 +100,11 @@ TEST_CASE("sim on the synthetic arm with the default faults", "[host][sim]") {
   INFO(engine::summary_table(r));
   CHECK(r.accuracy >= 0.999);
   CHECK(r.ghost_leakage < 0.005);
+  // The measure: leaked ghost samples over all output samples (frames x markers).
+  CHECK(r.ghost_leakage_output ==
+        Approx(static_cast<double>(r.ghosts_leaked) / static_cast<double>(r.frames * r.markers)));
+  CHECK(r.ghost_leakage_output <= r.ghost_leakage);  // more output samples than ghost points
+  CHECK(engine::summary_table(r).find("of the output samples") != std::string::npos);
   CHECK(r.long_swaps == 0);
   CHECK(r.first_correct_ms == 0.0);
   for (const engine::Bucket& b : r.buckets) {

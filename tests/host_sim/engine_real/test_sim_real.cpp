@@ -37,9 +37,10 @@ Run simulate(const std::string& rel, const engine::FaultProfile& faults, std::si
   opt.lag_frames = lag;
   run.result = engine::run_sim(truth, idx, run.model, input, opt);
   std::printf(
-      "%s: accuracy %.4f %%, ghost leakage %.4f %%, long swaps %zu, first correct %.0f ms\n",
+      "%s: accuracy %.4f %%, ghost leakage %.4f %% of the ghosts / %.4f %% of the output, long "
+      "swaps %zu, first correct %.0f ms\n",
       rel.c_str(), 100.0 * run.result.accuracy, 100.0 * run.result.ghost_leakage,
-      run.result.long_swaps, run.result.first_correct_ms);
+      100.0 * run.result.ghost_leakage_output, run.result.long_swaps, run.result.first_correct_ms);
   return run;
 }
 
@@ -70,8 +71,11 @@ TEST_CASE("sim on a 240 Hz kneel-to-prone capture with the default faults", "[si
   const engine::SimResult& r = run.result;
   // Target 99.9 %: met (measured 99.992 %, seed 1).
   CHECK(r.accuracy >= 0.9995);
-  CHECK(r.ghost_leakage <= 0.001);  // target met (0 of 607)
-  CHECK(r.long_swaps == 0);         // target met
+  // Ghost leakage: the target (0.1 % of the output samples) is met; the share of the injected
+  // ghost points is held to the same bound (0 of 607).
+  CHECK(r.ghost_leakage_output <= 0.001);
+  CHECK(r.ghost_leakage <= 0.001);
+  CHECK(r.long_swaps == 0);  // target met
   // Real-time fill with three or more cluster mates visible: target 5 mm up to 1 s.
   for (const char* label : {"100-200 ms", "200-500 ms", "0.5-1 s"}) {
     const engine::Bucket* b = bucket(r, label);
@@ -101,6 +105,7 @@ TEST_CASE("sim on a 250 Hz sprint and a 60 Hz walk with the default faults", "[s
     INFO(rel);
     const engine::SimResult r = simulate(rel, engine::FaultProfile{}).result;
     CHECK(r.accuracy >= c.min_accuracy);
+    CHECK(r.ghost_leakage_output <= 0.001);
     CHECK(r.ghost_leakage <= 0.001);
     CHECK(r.long_swaps == 0);
     const engine::Bucket* b = bucket(r, "200-500 ms");
@@ -117,11 +122,13 @@ TEST_CASE("sim on a 50 Hz tennis serve (fast arm, low rate) with the default fau
                engine::FaultProfile{})
           .result;
   // The hardest case here: 50 Hz, racket arm moving up to ~20 cm per frame. Seed 1: 99.82 %
-  // (target 99.9 %: NOT met), ghost leakage 1.36 % (target 0.1 %: NOT met), no swap > 10
-  // frames (target met on seed 1; 0-9 over seeds 1-8). The serve depends on the faults drawn:
-  // seeds 1-8 give 95.8-99.8 % (mean 98.91 %), seeds 9-16 99.0-99.9 % (mean 99.46 %;
+  // (target 99.9 %: NOT met), ghost leakage 0.052 % of the output samples (target 0.1 %: met
+  // on seed 1; 8 of seeds 1-16 are above it), 1.36 % of the ghost points, no swap > 10
+  // frames (target met on seed 1; 0-9 over seeds 1-16). The serve depends on the faults
+  // drawn: seeds 1-8 give 95.8-99.8 % (mean 98.91 %), seeds 9-16 99.0-99.9 % (mean 99.46 %;
   // docs/ENGINE.md).
   CHECK(r.accuracy >= 0.995);
+  CHECK(r.ghost_leakage_output <= 0.001);
   CHECK(r.ghost_leakage <= 0.015);
   CHECK(r.long_swaps <= 1);
 }

@@ -117,9 +117,10 @@ struct SimResult {
   double accuracy_after_start = 0.0;  // from the first fully correct frame on
   double first_correct_ms = -1.0;     // time until all visible markers are correct
   std::size_t ghost_points = 0;
-  std::size_t ghosts_leaked = 0;
-  double ghost_leakage = 0.0;
-  std::size_t long_swaps = 0;  // runs > 10 frames of a marker on another marker's point
+  std::size_t ghosts_leaked = 0;      // ghost points the output labeled as a marker
+  double ghost_leakage = 0.0;         // ghosts_leaked / ghost_points (share of the ghosts injected)
+  double ghost_leakage_output = 0.0;  // ghosts_leaked / (frames x markers): share of the output
+  std::size_t long_swaps = 0;         // runs > 10 frames of a marker on another marker's point
   std::size_t longest_swap_frames = 0;
   std::size_t swaps_injected = 0;
   std::size_t occlusions = 0;
