@@ -30,18 +30,35 @@ RigidFitResult fit_rigid(const ClusterPoints& reference_mm, const ClusterPoints&
 
 RigidFitResult fit_rigid(const Vec3f* reference_mm, const Vec3f* observed_mm, std::size_t count,
                          std::uint32_t visible_mask, const RigidFitParams& params) noexcept {
+  return fit_rigid_weighted(reference_mm, observed_mm, nullptr, count, visible_mask, params);
+}
+
+RigidFitResult fit_rigid_weighted(const Vec3f* reference_mm, const Vec3f* observed_mm,
+                                  const float* weights, std::size_t count,
+                                  std::uint32_t visible_mask,
+                                  const RigidFitParams& params) noexcept {
   RigidFitResult r{};
   if (reference_mm == nullptr || observed_mm == nullptr || count > kMaxClusterMembers) {
     return r;
   }
   auto visible = [&](std::size_t i) { return ((visible_mask >> i) & 1U) != 0U; };
+  // Unweighted: every weight is exactly 1, so the sums below are the plain ones.
+  auto weight = [&](std::size_t i) {
+    return weights != nullptr ? static_cast<double>(weights[i]) : 1.0;
+  };
   int k = 0;
+  double wsum = 0.0;
   Eigen::Vector3d cref = Eigen::Vector3d::Zero();
   Eigen::Vector3d cobs = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < count; ++i) {
     if (visible(i)) {
-      cref += reference_mm[i].cast<double>();
-      cobs += observed_mm[i].cast<double>();
+      const double w = weight(i);
+      if (!(w > 0.0) || !std::isfinite(w)) {
+        return r;  // a weight must be positive and finite
+      }
+      cref += w * reference_mm[i].cast<double>();
+      cobs += w * observed_mm[i].cast<double>();
+      wsum += w;
       ++k;
     }
   }
@@ -49,16 +66,17 @@ RigidFitResult fit_rigid(const Vec3f* reference_mm, const Vec3f* observed_mm, st
   if (k < 3) {
     return r;
   }
-  cref /= static_cast<double>(k);
-  cobs /= static_cast<double>(k);
+  cref /= wsum;
+  cobs /= wsum;
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
   for (std::size_t i = 0; i < count; ++i) {
     if (visible(i)) {
+      const double w = weight(i);
       const Eigen::Vector3d a = reference_mm[i].cast<double>() - cref;
       const Eigen::Vector3d b = observed_mm[i].cast<double>() - cobs;
-      scatter += a * a.transpose();
-      h += a * b.transpose();
+      scatter += w * a * a.transpose();
+      h += w * a * b.transpose();
     }
   }
   // Eigenvalues ascending: [1] is the spread across the best line through the reference members.
@@ -68,7 +86,7 @@ RigidFitResult fit_rigid(const Vec3f* reference_mm, const Vec3f* observed_mm, st
   // the rounding of the minors and of the solver (relative 1e-9 of the trace against ~1e-15), the
   // solver would pass too: same decision, no iterative solve (most fits of a well-spread cluster).
   const double min_spread = static_cast<double>(params.min_spread_mm);
-  const double kd = static_cast<double>(k);
+  const double kd = wsum;
   const double trace = scatter(0, 0) + scatter(1, 1) + scatter(2, 2);
   const double minors = (scatter(0, 0) * scatter(1, 1) - scatter(0, 1) * scatter(0, 1)) +
                         (scatter(0, 0) * scatter(2, 2) - scatter(0, 2) * scatter(0, 2)) +
@@ -102,11 +120,11 @@ RigidFitResult fit_rigid(const Vec3f* reference_mm, const Vec3f* observed_mm, st
       const Eigen::Vector3d e =
           rot * reference_mm[i].cast<double>() + t - observed_mm[i].cast<double>();
       const double e2 = e.squaredNorm();
-      sum2 += e2;
+      sum2 += weight(i) * e2;
       max2 = e2 > max2 ? e2 : max2;
     }
   }
-  r.rms_residual_mm = static_cast<float>(std::sqrt(sum2 / static_cast<double>(k)));
+  r.rms_residual_mm = static_cast<float>(std::sqrt(sum2 / wsum));
   r.max_residual_mm = static_cast<float>(std::sqrt(max2));
   r.status = RigidFitStatus::kOk;
   return r;

@@ -55,8 +55,18 @@ constexpr std::size_t kMaxSwapChecks = 8;
 constexpr float kCandidatePredGates = 4.0F;
 // Constraint tolerance below which a constraint counts for the mean-residual test (mm).
 constexpr float kTightTolMm = 20.0F;
-// Growth of a neighbour fit's expected error with the time the marker has been hidden (mm/s).
+// Growth of a neighbour fit's expected error with the time the marker has been hidden (mm/s),
+// for a fit whose neighbours move against the marker by kNeighbourDriftRefStdMm or more (the
+// weighted RMS of their distance stds); tighter neighbours drift less, down to a quarter.
+// The neighbours are weighted by 1 / (std^2 + 2 noise^2) (the spread of the distance). Against
+// the unweighted fit with the full drift, fault seeds 1-16 pooled (docs/ENGINE.md): walk
+// 100-200 ms 22.8 -> 12.3 mm, sprint 200-500 ms 31.2 -> 23.9 mm, kneel 200-500 ms 7.6 ->
+// 6.7 mm; the weights alone let kneel seed 9's LTHDP (hidden 0.36 s, gate 100 mm) take a
+// mate's point 76 mm away for 46 frames, the drift scaling keeps its gate where its error is.
 constexpr float kNeighbourDriftMmPerS = 100.0F;
+constexpr float kNeighbourDriftRefStdMm = 3.0F;
+// Keeps a neighbour's weight finite for a noiseless model (mm^2; negligible otherwise).
+constexpr float kMinWeightStd2Mm2 = 1.0e-6F;
 // The neighbour fit is corrected by the distance constraints to measured neighbours: those
 // with std at most this (mm) while the marker has been hidden less than the time below (s),
 // all of them after. Pooled over fault seeds 1-8 (docs/ENGINE.md), against no correction:
@@ -411,8 +421,9 @@ namespace {
 // Rigid fit that survives one bad member (a ghost taken by a cluster mate): when the residual
 // is high and a member can be spared, the fit leaving out the worst member is used.
 dsp::RigidFitResult robust_fit(const Vec3f* ref, const Vec3f* obs, std::size_t count,
-                               std::uint32_t mask, float ok_rms_mm) noexcept {
-  dsp::RigidFitResult best = dsp::fit_rigid(ref, obs, count, mask);
+                               std::uint32_t mask, float ok_rms_mm,
+                               const float* weights = nullptr) noexcept {
+  dsp::RigidFitResult best = dsp::fit_rigid_weighted(ref, obs, weights, count, mask);
   if (best.status != dsp::RigidFitStatus::kOk || best.rms_residual_mm <= ok_rms_mm ||
       std::popcount(mask) < 4) {
     return best;
@@ -421,7 +432,8 @@ dsp::RigidFitResult robust_fit(const Vec3f* ref, const Vec3f* obs, std::size_t c
     if ((mask & (1U << i)) == 0U) {
       continue;
     }
-    const dsp::RigidFitResult f = dsp::fit_rigid(ref, obs, count, mask & ~(1U << i));
+    const dsp::RigidFitResult f =
+        dsp::fit_rigid_weighted(ref, obs, weights, count, mask & ~(1U << i));
     if (f.status == dsp::RigidFitStatus::kOk && f.rms_residual_mm < best.rms_residual_mm) {
       best = f;
     }
@@ -476,12 +488,22 @@ bool Engine::neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const n
   const Track& t = tracks_[m];
   std::array<Vec3f, kMaxNeighbors> ref{};
   std::array<Vec3f, kMaxNeighbors> obs{};
+  // Weighted by how rigidly each neighbour moves with the marker: the model includes loose
+  // pairs across the body (they connect the constraint graph for identification), and a walk's
+  // shank fitted evenly to its own rear marker and four upper-body markers a metre away
+  // followed the trunk (L.Shank.Front, 38 mm off within 0.1 s).
+  std::array<float, kMaxNeighbors> w{};
+  const float spread2 = 2.0F * model_.noise_mm * model_.noise_mm;
+  float wsum = 0.0F;
   std::size_t n = 0;
   for (std::size_t k = 0; k < adj_[m].size(); ++k) {
     const int p = reference_point(adj_[m][k].other);
     if (p >= 0 && (t.nsnap_mask & (1U << k)) != 0U) {
       ref[n] = t.nsnap_mm[k];
       obs[n] = pts_[static_cast<std::size_t>(p)];
+      const float sd = adj_[m][k].std_mm;
+      w[n] = 1.0F / (sd * sd + spread2 + kMinWeightStd2Mm2);
+      wsum += w[n];
       ++n;
     }
   }
@@ -490,7 +512,7 @@ bool Engine::neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const n
   }
   const auto mask = static_cast<std::uint32_t>((1UL << n) - 1UL);
   const float ok_rms = 2.0F * model_.noise_mm + 2.0F;
-  const dsp::RigidFitResult fit = robust_fit(ref.data(), obs.data(), n, mask, ok_rms);
+  const dsp::RigidFitResult fit = robust_fit(ref.data(), obs.data(), n, mask, ok_rms, w.data());
   if (fit.status != dsp::RigidFitStatus::kOk) {
     return false;
   }
@@ -505,8 +527,11 @@ bool Engine::neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const n
     *pos = dsp::correct_distances(*pos, list).pos_mm;
   }
   // Skin markers drift against their neighbours while hidden: the error grows with the gap.
+  // (less for neighbours that move rigidly with it).
+  const float wstd = std::sqrt(static_cast<float>(n) / wsum);
+  const float drift = kNeighbourDriftMmPerS * std::clamp(wstd / kNeighbourDriftRefStdMm, 0.25F, 1.0F);
   *err = model_.noise_mm + 2.0F * fit.rms_residual_mm +
-         kNeighbourDriftMmPerS * static_cast<float>(t.since_meas) / config_.rate_hz;
+         drift * static_cast<float>(t.since_meas) / config_.rate_hz;
   return true;
 }
 

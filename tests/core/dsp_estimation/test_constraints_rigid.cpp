@@ -245,3 +245,63 @@ TEST_CASE("rigid fit's collinearity decision equals the eigenvalue test, near th
   CHECK(degenerate > 50);  // both sides of the threshold were exercised
   CHECK(ok > 50);
 }
+
+TEST_CASE("weighted rigid fit: no weights is the plain fit, equal weights the same transform") {
+  const ClusterPoints ref = cluster_layout();
+  const Eigen::Matrix3f R = random_rotation(7);
+  const Vec3f t(40.0F, -12.0F, 300.0F);
+  ClusterPoints obs;
+  std::uint32_t k = 0;
+  for (const Vec3f& p : ref) {
+    // A little non-rigid motion, so that the residual is not zero.
+    const float d = 0.3F * static_cast<float>(k++ % 3) - 0.3F;
+    (void)obs.push_back(R * p + t + Vec3f(d, -d, 0.5F * d));
+  }
+  const RigidFitResult plain = fit_rigid(ref, obs, 0x1FU);
+  const RigidFitResult none =
+      fit_rigid_weighted(ref.data(), obs.data(), nullptr, ref.size(), 0x1FU);
+  REQUIRE(plain.status == RigidFitStatus::kOk);
+  REQUIRE(none.status == RigidFitStatus::kOk);
+  CHECK(none.transform.rotation == plain.transform.rotation);  // bit for bit
+  CHECK(none.transform.translation_mm == plain.transform.translation_mm);
+  CHECK(none.rms_residual_mm == plain.rms_residual_mm);
+  const float twos[] = {2.5F, 2.5F, 2.5F, 2.5F, 2.5F};
+  const RigidFitResult equal = fit_rigid_weighted(ref.data(), obs.data(), twos, ref.size(), 0x1FU);
+  REQUIRE(equal.status == RigidFitStatus::kOk);
+  CHECK((equal.transform.rotation - plain.transform.rotation).norm() < 1e-5F);
+  CHECK((equal.transform.translation_mm - plain.transform.translation_mm).norm() < 1e-3F);
+  CHECK(equal.rms_residual_mm == Approx(plain.rms_residual_mm).epsilon(1e-4));
+}
+
+TEST_CASE("weighted rigid fit follows the heavy members and rejects bad weights") {
+  const ClusterPoints ref = cluster_layout();
+  const Eigen::Matrix3f R = random_rotation(3);
+  const Vec3f t(-200.0F, 75.0F, 10.0F);
+  ClusterPoints obs;
+  for (const Vec3f& p : ref) {
+    (void)obs.push_back(R * p + t);
+  }
+  obs[4] += Vec3f(0.0F, 40.0F, -30.0F);  // one member moved 50 mm off the rigid motion
+  const RigidFitResult even = fit_rigid(ref, obs, 0x1FU);
+  const float w[] = {1.0F, 1.0F, 1.0F, 1.0F, 1.0e-4F};  // that member barely counts
+  const RigidFitResult weighted = fit_rigid_weighted(ref.data(), obs.data(), w, ref.size(), 0x1FU);
+  REQUIRE(even.status == RigidFitStatus::kOk);
+  REQUIRE(weighted.status == RigidFitStatus::kOk);
+  // The even fit spreads the 50 mm over all members; the weighted one keeps the rigid motion.
+  CHECK((even.transform.apply(ref[0]) - obs[0]).norm() > 2.0F);
+  for (std::size_t i = 0; i < 4; ++i) {
+    CHECK((weighted.transform.apply(ref[i]) - obs[i]).norm() < 0.05F);
+  }
+  // Weighted RMS: the moved member's 50 mm residual counts with its weight only.
+  CHECK(weighted.rms_residual_mm < 1.0F);
+  CHECK(even.rms_residual_mm > 10.0F);
+  CHECK(weighted.max_residual_mm > 45.0F);  // not weighted
+  for (const float bad : {0.0F, -1.0F, std::nanf(""), INFINITY}) {
+    float wb[] = {1.0F, 1.0F, bad, 1.0F, 1.0F};
+    CHECK(fit_rigid_weighted(ref.data(), obs.data(), wb, ref.size(), 0x1FU).status ==
+          RigidFitStatus::kTooFewPoints);
+    // A hidden member's weight is never read.
+    CHECK(fit_rigid_weighted(ref.data(), obs.data(), wb, ref.size(), 0x1BU).status ==
+          RigidFitStatus::kOk);
+  }
+}

@@ -66,6 +66,14 @@ struct RigidFitResult {
                                        std::size_t count, std::uint32_t visible_mask,
                                        const RigidFitParams& params = RigidFitParams{}) noexcept;
 
+/// Weighted least squares: member i counts weights[i] times (> 0 and finite, else the fit fails
+/// with kTooFewPoints); the centroids, the spread check and rms_residual_mm are weighted
+/// (rms = sqrt(sum w e^2 / sum w)); max_residual_mm is not. weights == nullptr: every weight 1,
+/// the same result as fit_rigid to the last bit.
+[[nodiscard]] RigidFitResult fit_rigid_weighted(
+    const Vec3f* reference_mm, const Vec3f* observed_mm, const float* weights, std::size_t count,
+    std::uint32_t visible_mask, const RigidFitParams& params = RigidFitParams{}) noexcept;
+
 /// Writes fit.transform.apply(reference_mm[i]) into observed_mm[i] for every member whose bit is
 /// NOT set in visible_mask. Returns the number of members written (0 unless fit.status is kOk).
 int predict_hidden(const RigidFitResult& fit, const ClusterPoints& reference_mm,
