@@ -253,6 +253,8 @@ SimResult score_outputs(const Recording& truth, const std::vector<int>& model_in
   r.plot_visible.assign(frames, 0);
 
   const bool trace = std::getenv("GAPLESS_SIM_TRACE") != nullptr;  // developer aid
+  // Every filled sample's error (lag 0, then the lagged output when a lag is set).
+  const bool trace_fill = std::getenv("GAPLESS_SIM_TRACE_FILL") != nullptr;
   for (std::size_t k = 0; k < outputs.size(); ++k) {
     const std::size_t f = frame_index[k];
     const SimFrame& sf = input.frames[f];
@@ -301,6 +303,15 @@ SimResult score_outputs(const Recording& truth, const std::vector<int>& model_in
           ++unfilled[b];
         } else {
           const double e = static_cast<double>((s.pos_mm - t).norm());
+          if (trace_fill) {
+            std::fprintf(stderr,
+                         "fill frame %zu %s: gap %.0f ms, error %.2f mm, state %d, out (%.1f %.1f "
+                         "%.1f) truth (%.1f %.1f %.1f)\n",
+                         f, marker_name(model, m).c_str(), gl, e, static_cast<int>(s.state),
+                         static_cast<double>(s.pos_mm.x()), static_cast<double>(s.pos_mm.y()),
+                         static_cast<double>(s.pos_mm.z()), static_cast<double>(t.x()),
+                         static_cast<double>(t.y()), static_cast<double>(t.z()));
+          }
           if (short_gap_frames > 0 &&
               gl * rate / 1000.0 < static_cast<double>(short_gap_frames) - 0.5) {
             short_se += e * e;
