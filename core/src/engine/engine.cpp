@@ -63,6 +63,10 @@ constexpr float kTightTolMm = 20.0F;
 // 100-200 ms 22.8 -> 12.3 mm, sprint 200-500 ms 31.2 -> 23.9 mm, kneel 200-500 ms 7.6 ->
 // 6.7 mm; the weights alone let kneel seed 9's LTHDP (hidden 0.36 s, gate 100 mm) take a
 // mate's point 76 mm away for 46 frames, the drift scaling keeps its gate where its error is.
+// Its cost: the synthetic arm's seed 2 UA, 128 mm off after 115 ms with a 26 mm gate, stays
+// unlabeled for 8 frames after it reappears. The even RMS of the residuals instead of the
+// drift scaling kept the arm, but leaked ghosts on the walk (seed 8: 0.145 % of the output)
+// and left 8 of the sprint's 16 seeds below 99.9 % (3 with the scaling).
 constexpr float kNeighbourDriftMmPerS = 100.0F;
 constexpr float kNeighbourDriftRefStdMm = 3.0F;
 // Keeps a neighbour's weight finite for a noiseless model (mm^2; negligible otherwise).
@@ -526,10 +530,11 @@ bool Engine::neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const n
   if (!list.empty()) {
     *pos = dsp::correct_distances(*pos, list).pos_mm;
   }
-  // Skin markers drift against their neighbours while hidden: the error grows with the gap.
-  // (less for neighbours that move rigidly with it).
+  // Skin markers drift against their neighbours while hidden: the error grows with the gap
+  // (slower for neighbours that move rigidly with the marker).
   const float wstd = std::sqrt(static_cast<float>(n) / wsum);
-  const float drift = kNeighbourDriftMmPerS * std::clamp(wstd / kNeighbourDriftRefStdMm, 0.25F, 1.0F);
+  const float drift =
+      kNeighbourDriftMmPerS * std::clamp(wstd / kNeighbourDriftRefStdMm, 0.25F, 1.0F);
   *err = model_.noise_mm + 2.0F * fit.rms_residual_mm +
          drift * static_cast<float>(t.since_meas) / config_.rate_hz;
   return true;

@@ -627,9 +627,9 @@ TEST_CASE("a hidden marker's neighbour fit is pulled back to its same-segment di
           "[engine][predict]") {
   // Thigh markers A0..A4 stay put; the shank (B0..B2 and the skin marker S) swings about the
   // knee while S is hidden. S's constraint neighbours are the shank markers (tight) and the
-  // thigh markers (loose: the knee bends), so the rigid fit of its neighbours leans on the
-  // still thigh and leaves S short of where the shank took it. The correction by the tight
-  // distances moves it with the shank.
+  // thigh markers (loose: the knee bends). The shank markers were hidden when S was last seen,
+  // so the rigid fit of its neighbours has only the still thigh and leaves S short of where
+  // the shank took it. The correction by the tight distances moves it with the shank.
   const Vec3f knee(0, 0, 1000);
   const std::vector<Vec3f> thigh = {Vec3f(50, 0, 200), Vec3f(-50, 30, 250), Vec3f(0, -40, 150),
                                     Vec3f(30, 50, 300), Vec3f(-30, -30, 350)};
@@ -670,10 +670,21 @@ TEST_CASE("a hidden marker's neighbour fit is pulled back to its same-segment di
     r.step(fb, positions(angle));
     REQUIRE(r.correct(8));
   }
+  for (std::size_t b = 5; b < 8; ++b) {
+    fb.hidden[b] = true;
+  }
+  for (int k = 0; k < 2; ++k) {
+    r.step(fb, positions(angle));
+    REQUIRE(r.correct(8));
+  }
+  for (std::size_t b = 5; b < 8; ++b) {
+    fb.hidden[b] = false;
+  }
   fb.hidden[8] = true;
   for (int k = 0; k < 12; ++k) {  // 60 ms hidden, the shank swings 6 degrees (S moves ~33 mm)
     angle += 0.5F * 3.14159265F / 180.0F;
     r.step(fb, positions(angle));
+    REQUIRE(r.correct(5));
   }
   REQUIRE(r.engine->prediction_source(8) == core::engine::PredictionSource::kNeighbours);
   const Vec3f truth = positions(angle)[8];
@@ -681,7 +692,55 @@ TEST_CASE("a hidden marker's neighbour fit is pulled back to its same-segment di
   const float err = (r.engine->predicted_mm(8) - truth).norm();
   INFO("S moved " << moved << " mm; prediction error " << err << " mm");
   REQUIRE(moved > 25.0F);
-  CHECK(err < 0.15F * moved);  // measured 2.9 mm; 6.7 mm without the correction
+  CHECK(err < 0.15F * moved);  // measured 2.9 mm; 32.0 mm without the correction
+}
+
+TEST_CASE("a hidden marker's neighbour fit follows its tight neighbour, not loose far ones",
+          "[engine][predict]") {
+  // The model links the shank's skin marker S tightly to B (same segment, 90 mm below) and,
+  // loosely, to four trunk markers T0..T3 a metre away (such pairs connect the constraint
+  // graph for identification). While S is hidden the leg swings forward 40 mm and the trunk
+  // stays: an even fit of the five neighbours follows the trunk, a fit weighted by how
+  // rigidly each neighbour moves with S follows B (a walk's L.Shank.Front: 38 mm off before).
+  const std::vector<Vec3f> base = {Vec3f(0, 0, 400),       // S
+                                   Vec3f(0, 0, 310),       // B
+                                   Vec3f(200, 0, 1400),    // T0
+                                   Vec3f(-200, 0, 1400),   // T1
+                                   Vec3f(0, 150, 1500),    // T2
+                                   Vec3f(0, -150, 1300)};  // T3
+  core::engine::MarkerModel model;
+  for (const char* n : {"S", "B", "T0", "T1", "T2", "T3"}) {
+    REQUIRE(model.add_marker(n) == core::Status::kOk);
+  }
+  model.noise_mm = 0.3F;
+  REQUIRE(model.add_constraint(0, 1, 90.0F, 0.5F) == core::Status::kOk);
+  for (MarkerIndex t = 2; t < 6; ++t) {
+    REQUIRE(model.add_constraint(0, t, (base[0] - base[t]).norm(), 15.0F) == core::Status::kOk);
+    REQUIRE(model.add_constraint(1, t, (base[1] - base[t]).norm(), 15.0F) == core::Status::kOk);
+    for (MarkerIndex u = static_cast<MarkerIndex>(t + 1); u < 6; ++u) {  // the trunk is rigid
+      REQUIRE(model.add_constraint(t, u, (base[t] - base[u]).norm(), 0.5F) == core::Status::kOk);
+    }
+  }
+  model.extent_mm = 1500.0F;
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(6);
+  for (int k = 0; k < 30; ++k) {
+    r.step(fb, base);
+    REQUIRE(r.correct(0));
+  }
+  fb.hidden[0] = true;
+  std::vector<Vec3f> pos = base;
+  for (int k = 1; k <= 12; ++k) {  // 60 ms hidden: S and B move 40 mm forward
+    const Vec3f leg(40.0F * static_cast<float>(k) / 12.0F, 0.0F, 0.0F);
+    pos[0] = base[0] + leg;
+    pos[1] = base[1] + leg;
+    r.step(fb, pos);
+  }
+  REQUIRE(r.engine->prediction_source(0) == core::engine::PredictionSource::kNeighbours);
+  const float err = (r.engine->predicted_mm(0) - pos[0]).norm();
+  INFO("prediction error " << err << " mm");
+  CHECK(err < 5.0F);  // measured 3.2 mm; 37.4 mm with an even fit
 }
 
 TEST_CASE("a marker identified with no neighbour measured does not drag its neighbours",
