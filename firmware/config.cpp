@@ -346,10 +346,12 @@ void read_gpio(Checker& c, const toml::table& t, DaemonConfig& cfg) {
 void read_root(Checker& c, const toml::table& root, DaemonConfig& cfg) {
   c.known_keys(
       root, "",
-      {"rate_hz", "lag_frames", "max_frames_per_cycle", "input_timeout_ms", "stats_interval_s",
-       "markers", "names", "model", "input", "output", "gpio", "realtime"});
+      {"rate_hz", "lag_frames", "scratch_step_work", "max_frames_per_cycle", "input_timeout_ms",
+       "stats_interval_s", "markers", "names", "model", "input", "output", "gpio", "realtime"});
   cfg.rate_hz = c.number(root, "", "rate_hz", 1.0, 2000.0, 200.0);
   cfg.lag_frames = static_cast<std::uint32_t>(c.integer(root, "", "lag_frames", 0, 50, 0));
+  cfg.scratch_step_work = static_cast<std::uint32_t>(
+      c.integer(root, "", "scratch_step_work", 0, 1'000'000'000, 100'000));
   cfg.max_frames_per_cycle =
       static_cast<std::uint32_t>(c.integer(root, "", "max_frames_per_cycle", 1, 64, 4));
   cfg.input_timeout_ms =

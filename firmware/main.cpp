@@ -94,6 +94,7 @@ firmware::FrameProcessor* make_processor(const firmware::DaemonConfig& cfg,
     static firmware::EngineProcessor engine;  // ~1.3 MB: a static
     core::engine::EngineConfig ec;
     ec.rate_hz = static_cast<float>(cfg.rate_hz);
+    ec.scratch_step_work = cfg.scratch_step_work;
     if (engine.configure(*model, ec, static_cast<int>(cfg.lag_frames)) != core::Status::kOk) {
       error = cfg.path + ": model: the engine rejected '" + cfg.model_path + "' with lag_frames " +
               std::to_string(cfg.lag_frames);

@@ -23,6 +23,7 @@ void add_clean_command(CLI::App& app, int& exit_code) {
     std::string mode = "realtime";
     int lag = 0;
     bool smooth = false;
+    std::uint32_t scratch_step_work = 0;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("input", a->in, "Recording (labeled, partly labeled or anonymous '*N')")
@@ -33,12 +34,16 @@ void add_clean_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--lag", a->lag, "Output lag in frames (0 = pure real time, <= 50)")
       ->check(CLI::Range(0, 50));
   cmd->add_flag("--smooth", a->smooth, "Kalman-smooth measured samples (no lag)");
+  cmd->add_option("--scratch-step-work", a->scratch_step_work,
+                  "Work per frame of the identification from scratch, as gaplessd's "
+                  "scratch_step_work (0 = all in one frame)");
   cmd->callback([a, &exit_code] {
     const Recording in = io::read_recording(a->in);
     const core::engine::MarkerModel model = engine::read_model(a->model);
     core::engine::EngineConfig cfg;
     cfg.rate_hz = static_cast<float>(in.rate_hz > 0.0 ? in.rate_hz : 100.0);
     cfg.smooth_output = a->smooth;
+    cfg.scratch_step_work = a->scratch_step_work;
     auto eng = std::make_unique<core::engine::LaggedEngine>();
     if (eng->configure(model, cfg, a->lag) != core::Status::kOk) {
       throw Error(a->model + ": the engine rejected the model");

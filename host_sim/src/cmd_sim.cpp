@@ -34,6 +34,7 @@ void add_sim_command(CLI::App& app, int& exit_code) {
     std::size_t first = 0;
     std::size_t last = 0;
     int confirm_frames = core::engine::EngineConfig{}.confirm_frames;
+    std::uint32_t scratch_step_work = 0;
     std::string model_out;
   };
   auto a = std::make_shared<Args>();
@@ -46,6 +47,9 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--seed", a->seed, "Random seed of the fault injection");
   cmd->add_option("--report", a->report, "Folder for summary.md and SVG plots");
   cmd->add_option("--json", a->json, "Write the scores as JSON");
+  cmd->add_option("--scratch-step-work", a->scratch_step_work,
+                  "Work per frame of the identification from scratch, as gaplessd's "
+                  "scratch_step_work (0 = all in one frame)");
   cmd->add_option("--lag", a->lag, "Also run with this output lag (frames, 1..50) and score it")
       ->check(CLI::Range(0, 50));
   cmd->add_option("--predictor", a->predictor, "Own-history predictor: avg (n=12) or kalman")
@@ -106,6 +110,7 @@ void add_sim_command(CLI::App& app, int& exit_code) {
     opt.engine.use_rigid = !a->no_rigid;
     opt.engine.use_constraints = !a->no_constraints;
     opt.engine.confirm_frames = a->confirm_frames;
+    opt.engine.scratch_step_work = a->scratch_step_work;
     opt.lag_frames = a->lag;
     const engine::SimResult r = engine::run_sim(truth, idx, model, input, opt);
     std::printf("gapless sim: %s, seed %llu\n", a->in.c_str(),

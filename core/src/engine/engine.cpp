@@ -216,6 +216,8 @@ void Engine::reset() noexcept {
   last_frame_number_ = 0;
   scratch_runs_ = 0;
   scratch_frame_ = ~std::uint64_t{0};
+  scratch_job_ = false;
+  job_n_ = 0;
 }
 
 int Engine::tracked_count() const noexcept {
@@ -322,6 +324,9 @@ void Engine::step(const PointFrame& in, MarkerFrame& out) noexcept {
         !inputs_unchanged(m)) {
       best_prediction(m);
     }
+  }
+  if (scratch_job_ && scratch_frame_ != frames_) {
+    scratch_job_ = false;  // markers came back another way: the search is moot
   }
   update_tracks();
   write_output(in, out);
@@ -1207,6 +1212,9 @@ void Engine::note_continued_candidate(std::size_t k) noexcept {
 }
 
 void Engine::identify_candidates() noexcept {
+  if (scratch_job_) {
+    return;  // the points belong to the search from scratch under way
+  }
   const std::size_t n = model_.marker_count;
   std::array<Vec3f, kMaxPoints> cpos{};
   std::array<std::int16_t, kMaxPoints> cidx{};
@@ -1439,21 +1447,135 @@ void Engine::identify_from_scratch() noexcept {
     }
     return;
   }
+  if (scratch_job_) {
+    follow_scratch_points();
+    int alive = 0;
+    for (std::size_t k = 0; k < job_n_; ++k) {
+      alive += job_point_[k] >= 0 ? 1 : 0;
+    }
+    if (alive >= std::min(3, static_cast<int>(n))) {
+      if (scratch_.run(config_.scratch_step_work == 0 ? ~std::uint32_t{0}
+                                                      : config_.scratch_step_work)) {
+        scratch_job_ = false;
+        apply_scratch();
+      }
+      return;
+    }
+    scratch_job_ = false;  // lost the points it started with: start again on this frame's
+  }
   if (nf < 3 && n >= 3) {
     return;
   }
   ++scratch_runs_;
+  scratch_.begin(nullptr, nullptr, fp.data(), nf, true, config_.scratch_budget);
+  job_n_ = nf;
+  job_frame_ = frames_;
+  for (std::size_t k = 0; k < nf; ++k) {
+    job_point_[k] = fi[k];
+    job_pos_[k] = fp[k];
+    job_vel_[k] = Vec3f::Zero();
+    job_has_vel_[k] = 0;
+  }
+  if (!scratch_.run(config_.scratch_step_work == 0 ? ~std::uint32_t{0}
+                                                   : config_.scratch_step_work)) {
+    scratch_job_ = true;  // goes on in the next frames
+    return;
+  }
+  apply_scratch();
+}
+
+void Engine::apply_scratch() noexcept {
+  const std::size_t n = model_.marker_count;
   std::array<std::int16_t, kMaxMarkers> pom{};
-  const ScratchResult r =
-      scratch_.identify(nullptr, nullptr, fp.data(), nf, true, config_.scratch_budget, pom.data());
+  const ScratchResult r = scratch_.result(pom.data());
   if (r.labeled < std::min(3, static_cast<int>(n))) {
     return;
   }
   for (std::size_t m = 0; m < n; ++m) {
-    if (pom[m] >= 0) {
-      const std::int16_t p = fi[static_cast<std::size_t>(pom[m])];
+    if (pom[m] < 0) {
+      continue;
+    }
+    const std::int16_t p = job_point_[static_cast<std::size_t>(pom[m])];
+    if (p >= 0 && owner_[static_cast<std::size_t>(p)] == -1 && tracks_[m].point < 0) {
       assign(m, p, sids_[static_cast<std::size_t>(p)]);
       ++counters_.new_tracks;
+    }
+  }
+  if (job_frame_ == frames_) {
+    return;  // labeled in the frame it was searched on
+  }
+  // Points followed over frames may have moved on to another marker's point (the one they
+  // stood for hidden meanwhile): a label that breaks half or more of its checked
+  // constraints against the others is dropped (its point goes on as a candidate).
+  for (std::size_t m = 0; m < n; ++m) {
+    const int p = tracks_[m].point;
+    if (p < 0 || pom[m] < 0) {
+      continue;
+    }
+    int checked = 0;
+    const float bad = constraint_score(m, pts_[static_cast<std::size_t>(p)], &checked, nullptr);
+    if (bad >= 1.0F && 2.0F * bad >= static_cast<float>(checked)) {
+      owner_[static_cast<std::size_t>(p)] = -1;
+      tracks_[m].point = -1;
+      --counters_.new_tracks;
+    }
+  }
+}
+
+void Engine::follow_scratch_points() noexcept {
+  // Each point of the search's frame moves on to the free point of this frame nearest to where
+  // its velocity takes it, when that point's nearest is it in turn (mutual nearest neighbours)
+  // and it lies within the reach: the fastest expected motion for a point without a velocity
+  // yet, else a few millimetres plus half the distance it moved in the last frame. Otherwise
+  // it is lost to the search (it may have stood for a marker hidden meanwhile).
+  const auto adv = static_cast<float>(advance_);
+  const float fastest = config_.max_speed_mm_per_s * adv / config_.rate_hz;
+  std::array<std::int16_t, kMaxPoints> nearest_job{};
+  std::array<float, kMaxPoints> nearest_d2{};
+  for (std::size_t p = 0; p < npts_; ++p) {
+    nearest_job[p] = -1;
+    nearest_d2[p] = 1.0e30F;
+  }
+  std::array<std::int16_t, kMaxPoints> cand{};
+  for (std::size_t k = 0; k < job_n_; ++k) {
+    cand[k] = -1;
+    if (job_point_[k] < 0) {
+      continue;
+    }
+    const Vec3f expect = job_pos_[k] + job_vel_[k] * adv;
+    const float reach =
+        job_has_vel_[k] != 0
+            ? std::min(fastest, config_.gate_min_mm + 0.5F * job_vel_[k].norm() * adv)
+            : std::max(config_.gate_min_mm, fastest);
+    float best = reach * reach;
+    for (std::size_t p = 0; p < npts_; ++p) {
+      if (owner_[p] != -1) {
+        continue;
+      }
+      const float d2 = (pts_[p] - expect).squaredNorm();
+      if (d2 < nearest_d2[p]) {
+        nearest_d2[p] = d2;
+        nearest_job[p] = static_cast<std::int16_t>(k);
+      }
+      if (d2 < best) {
+        best = d2;
+        cand[k] = static_cast<std::int16_t>(p);
+      }
+    }
+  }
+  for (std::size_t k = 0; k < job_n_; ++k) {
+    if (job_point_[k] < 0) {
+      continue;
+    }
+    const std::int16_t p = cand[k];
+    if (p >= 0 && nearest_job[static_cast<std::size_t>(p)] == static_cast<std::int16_t>(k)) {
+      const Vec3f now = pts_[static_cast<std::size_t>(p)];
+      job_vel_[k] = (now - job_pos_[k]) / adv;
+      job_has_vel_[k] = 1;
+      job_point_[k] = p;
+      job_pos_[k] = now;
+    } else {
+      job_point_[k] = -1;
     }
   }
 }

@@ -75,16 +75,34 @@ ScratchResult ScratchIdentifier::identify(const Vec3f* anchor_mm, const std::uin
                                           const Vec3f* points, std::size_t npoints,
                                           bool allow_fresh, std::uint32_t budget,
                                           std::int16_t* point_of_marker) noexcept {
-  ScratchResult res;
+  begin(anchor_mm, anchored, points, npoints, allow_fresh, budget);
+  while (!run(~std::uint32_t{0})) {
+  }
+  return result(point_of_marker);
+}
+
+void ScratchIdentifier::begin(const Vec3f* anchor_mm, const std::uint8_t* anchored,
+                              const Vec3f* points, std::size_t npoints, bool allow_fresh,
+                              std::uint32_t budget) noexcept {
   n_ = model_ == nullptr ? 0 : model_->marker_count;
-  for (std::size_t m = 0; m < n_; ++m) {
-    point_of_marker[m] = -1;
+  depth_ = 0;
+  work_ = 0;
+  budget_ = budget;
+  limit_ = budget;
+  final_.fill(-1);
+  labeled_total_ = 0;
+  cost_total_ = 0.0F;
+  best_labeled_ = -1;
+  best_cost_ = 0.0F;
+  if (n_ == 0 || npoints == 0 || points == nullptr) {
+    npts_ = 0;
+    stage_ = Stage::kDone;
+    return;
   }
-  if (n_ == 0 || npoints == 0) {
-    return res;
-  }
-  pts_ = points;
   npts_ = std::min(npoints, kMaxPoints);
+  for (std::size_t p = 0; p < npts_; ++p) {
+    pts_[p] = points[p];
+  }
   allow_fresh_ = allow_fresh;
   Bits all{};
   for (std::size_t p = 0; p < npts_; ++p) {
@@ -102,9 +120,6 @@ ScratchResult ScratchIdentifier::identify(const Vec3f* anchor_mm, const std::uin
     nknown_[m] = 0;
     dom_[m] = all;
   }
-  work_ = 0;
-  budget_ = budget;
-  limit_ = budget;
   for (std::size_t m = 0; m < n_; ++m) {
     if (anchored_[m] == 0) {
       continue;
@@ -117,91 +132,142 @@ ScratchResult ScratchIdentifier::identify(const Vec3f* anchor_mm, const std::uin
     }
   }
   trail_size_ = 0;  // the anchors' narrowing is never undone
-  final_.fill(-1);
-  int labeled_total = 0;
-  float cost_total = 0.0F;
   if (!allow_fresh) {
     for (std::size_t m = 0; m < n_; ++m) {
       in_comp_[m] = anchored_[m] != 0 ? 0 : 1;
     }
-    search_component(budget_);
-    for (std::size_t m = 0; m < n_; ++m) {
-      final_[m] = best_[m];
-    }
-    labeled_total = std::max(best_labeled_, 0);
-    cost_total = best_cost_;
+    start_component_search(budget_);
   } else {
     // One connected component of the constraint graph at a time: components share no
     // constraint, so each is labeled on its own (jointly, the seeds of every component would
     // multiply), and its labeling is then fixed like an anchor. Inside a component, a marker
     // whose chain to the labeled ones is broken (an absent marker) may seed again.
-    std::array<std::uint8_t, kMaxMarkers> done{};
-    std::array<std::uint8_t, kMaxMarkers> queue{};
-    for (;;) {
-      int root = -1;
-      std::size_t most = 0;
-      int open_markers = 0;
-      for (std::size_t m = 0; m < n_; ++m) {
-        if (anchored_[m] != 0 || done[m] != 0) {
-          continue;
+    done_.fill(0);
+    stage_ = Stage::kNextComponent;
+  }
+}
+
+bool ScratchIdentifier::run(std::uint32_t quantum) noexcept {
+  pause_at_ = quantum > ~std::uint32_t{0} - work_ ? ~std::uint32_t{0} : work_ + quantum;
+  for (;;) {
+    switch (stage_) {
+      case Stage::kIdle:
+      case Stage::kDone:
+        return true;
+      case Stage::kNextComponent:
+        if (!next_component()) {
+          stage_ = Stage::kDone;
+          return true;
         }
-        ++open_markers;
-        if (root < 0 || adj_[m].size() > most) {
-          most = adj_[m].size();
-          root = static_cast<int>(m);
-        }
-      }
-      if (root < 0 || work_ >= budget_) {
         break;
-      }
-      in_comp_.fill(0);
-      std::size_t size = 0;
-      std::size_t head = 0;
-      queue[size++] = static_cast<std::uint8_t>(root);
-      in_comp_[static_cast<std::size_t>(root)] = 1;
-      while (head < size) {
-        const std::size_t m = queue[head++];
-        for (const Neighbor& nb : adj_[m]) {
-          if (in_comp_[nb.other] == 0 && anchored_[nb.other] == 0 && done[nb.other] == 0) {
-            in_comp_[nb.other] = 1;
-            queue[size++] = nb.other;
+      case Stage::kGreedy:
+        if (!step_search()) {
+          return false;
+        }
+        // Pass 2: branch and bound with the rest of the budget, bounded by what pass 1 found.
+        greedy_ = false;
+        max_branch_ = kMaxBranch;
+        limit_ = budget_;
+        push_frame(0, 0.0F);
+        stage_ = Stage::kBranch;
+        break;
+      case Stage::kBranch:
+        if (!step_search()) {
+          return false;
+        }
+        budget_ = saved_budget_;
+        if (allow_fresh_) {
+          finish_component();
+          stage_ = Stage::kNextComponent;
+        } else {
+          for (std::size_t m = 0; m < n_; ++m) {
+            final_[m] = best_[m];
           }
+          labeled_total_ = std::max(best_labeled_, 0);
+          cost_total_ = best_cost_;
+          stage_ = Stage::kDone;
+          return true;
         }
-      }
-      // The component's share of the budget, by size.
-      const std::uint32_t left = budget_ - work_;
-      const auto share = static_cast<std::uint32_t>(static_cast<std::uint64_t>(left) * size /
-                                                    static_cast<std::uint64_t>(open_markers));
-      search_component(work_ + std::max<std::uint32_t>(share, 1U));
-      int fixed = 0;
-      for (std::size_t k = 0; k < size; ++k) {
-        const std::size_t m = queue[k];
-        done[m] = 1;
-        if (best_[m] < 0) {
-          continue;
-        }
-        const auto p = static_cast<std::size_t>(best_[m]);
-        final_[m] = best_[m];
-        anchored_[m] = 1;
-        anchor_[m] = pts_[p];
-        used_[p / 64] |= std::uint64_t{1} << (p % 64);
-        ++fixed;
-      }
-      labeled_total += fixed;
-      cost_total += fixed > 0 ? best_cost_ : 0.0F;
+        break;
     }
   }
-  res.labeled = labeled_total;
-  res.cost = cost_total;
+}
+
+ScratchResult ScratchIdentifier::result(std::int16_t* point_of_marker) const noexcept {
+  ScratchResult res;
+  for (std::size_t m = 0; m < n_; ++m) {
+    point_of_marker[m] = stage_ == Stage::kDone ? final_[m] : std::int16_t{-1};
+  }
+  if (stage_ != Stage::kDone || npts_ == 0) {
+    return res;
+  }
+  res.labeled = labeled_total_;
+  res.cost = cost_total_;
   res.work = work_;
   res.budget_exhausted = work_ >= budget_;
-  for (std::size_t m = 0; m < n_; ++m) {
-    point_of_marker[m] = final_[m];
-  }
   return res;
 }
 
-void ScratchIdentifier::search_component(std::uint32_t limit) noexcept {
+bool ScratchIdentifier::next_component() noexcept {
+  int root = -1;
+  std::size_t most = 0;
+  int open_markers = 0;
+  for (std::size_t m = 0; m < n_; ++m) {
+    if (anchored_[m] != 0 || done_[m] != 0) {
+      continue;
+    }
+    ++open_markers;
+    if (root < 0 || adj_[m].size() > most) {
+      most = adj_[m].size();
+      root = static_cast<int>(m);
+    }
+  }
+  if (root < 0 || work_ >= budget_) {
+    return false;
+  }
+  in_comp_.fill(0);
+  std::size_t size = 0;
+  std::size_t head = 0;
+  queue_[size++] = static_cast<std::uint8_t>(root);
+  in_comp_[static_cast<std::size_t>(root)] = 1;
+  while (head < size) {
+    const std::size_t m = queue_[head++];
+    for (const Neighbor& nb : adj_[m]) {
+      if (in_comp_[nb.other] == 0 && anchored_[nb.other] == 0 && done_[nb.other] == 0) {
+        in_comp_[nb.other] = 1;
+        queue_[size++] = nb.other;
+      }
+    }
+  }
+  comp_size_ = size;
+  // The component's share of the budget, by size.
+  const std::uint32_t left = budget_ - work_;
+  const auto share = static_cast<std::uint32_t>(static_cast<std::uint64_t>(left) * size /
+                                                static_cast<std::uint64_t>(open_markers));
+  start_component_search(work_ + std::max<std::uint32_t>(share, 1U));
+  return true;
+}
+
+void ScratchIdentifier::finish_component() noexcept {
+  int fixed = 0;
+  for (std::size_t k = 0; k < comp_size_; ++k) {
+    const std::size_t m = queue_[k];
+    done_[m] = 1;
+    if (best_[m] < 0) {
+      continue;
+    }
+    const auto p = static_cast<std::size_t>(best_[m]);
+    final_[m] = best_[m];
+    anchored_[m] = 1;
+    anchor_[m] = pts_[p];
+    used_[p / 64] |= std::uint64_t{1} << (p % 64);
+    ++fixed;
+  }
+  labeled_total_ += fixed;
+  cost_total_ += fixed > 0 ? best_cost_ : 0.0F;
+}
+
+void ScratchIdentifier::start_component_search(std::uint32_t limit) noexcept {
   best_labeled_ = -1;
   best_cost_ = 0.0F;
   int members = 0;
@@ -219,19 +285,23 @@ void ScratchIdentifier::search_component(std::uint32_t limit) noexcept {
   }
   full_ = std::min(members, free_points);
   // Pass 1: one greedy descent (cheapest candidate, no alternatives) from every seed: cheap,
-  // and on clean data it already finds the complete labeling. Pass 2: branch and bound with
-  // the rest of the budget, bounded by what pass 1 found.
-  const std::uint32_t saved_budget = budget_;
+  // and on clean data it already finds the complete labeling. Pass 2 (run()): branch and
+  // bound with the rest of the budget, bounded by what pass 1 found.
+  saved_budget_ = budget_;
   budget_ = std::min(budget_, limit);
   limit_ = budget_;
   greedy_ = true;
   max_branch_ = 1;
-  dfs(0, 0.0F);
-  greedy_ = false;
-  max_branch_ = kMaxBranch;
-  limit_ = budget_;
-  dfs(0, 0.0F);
-  budget_ = saved_budget;
+  depth_ = 0;
+  push_frame(0, 0.0F);
+  stage_ = Stage::kGreedy;
+}
+
+void ScratchIdentifier::push_frame(int labeled, float cost) noexcept {
+  Frame& f = stack_[depth_++];
+  f.labeled = labeled;
+  f.cost = cost;
+  f.phase = Phase::kEnter;
 }
 
 void ScratchIdentifier::narrow(std::size_t n, const Neighbor& nb, const Vec3f& at) noexcept {
@@ -310,116 +380,166 @@ float ScratchIdentifier::residual(std::size_t m, std::size_t p) noexcept {
   return r2;
 }
 
-void ScratchIdentifier::dfs(int labeled, float cost) noexcept {
-  // Every partial labeling is a solution (the open markers absent): keep the best so far, so
-  // that an exhausted budget still returns the deepest consistent labeling.
-  if (labeled > best_labeled_ || (labeled == best_labeled_ && cost < best_cost_)) {
-    best_labeled_ = labeled;
-    best_cost_ = cost;
-    for (std::size_t m = 0; m < n_; ++m) {
-      best_[m] = cur_[m] >= 0 ? cur_[m] : std::int16_t{-1};
-    }
-  }
-  if (work_ >= budget_ || work_ >= limit_ || best_labeled_ >= full_) {
-    return;
-  }
-  // Bound: every open marker with a candidate left could still be labeled.
-  int ub = labeled;
-  for (std::size_t m = 0; m < n_; ++m) {
-    if (in_comp_[m] != 0 && cur_[m] == kUnknown && anchored_[m] == 0 &&
-        (allow_fresh_ || nknown_[m] > 0) && available(m) > 0) {
-      ++ub;
-    }
-  }
-  if (ub < best_labeled_ || (ub == best_labeled_ && cost >= best_cost_)) {
-    return;
-  }
-  bool seed = false;
-  const int mi = pick(&seed);
-  if (mi < 0) {
-    return;
-  }
-  const auto m = static_cast<std::size_t>(mi);
-  // Candidates cheapest first.
-  std::array<std::int16_t, kMaxPoints> cand{};
-  std::array<float, kMaxPoints> cc{};
-  std::size_t nc = 0;
-  for (std::size_t w = 0; w < kWords; ++w) {
-    std::uint64_t bits = dom_[m][w] & ~used_[w];
-    while (bits != 0U) {
-      const int b = std::countr_zero(bits);
-      bits &= bits - 1U;
-      const std::size_t p = w * 64 + static_cast<std::size_t>(b);
-      const float r2 = seed ? 0.0F : residual(m, p);
-      std::size_t k = nc++;
-      while (k > 0 && cc[k - 1] > r2) {
-        cand[k] = cand[k - 1];
-        cc[k] = cc[k - 1];
-        --k;
+bool ScratchIdentifier::step_search() noexcept {
+  // The recursive search of the earlier version, one frame per level: kEnter is the call,
+  // kLoop the loop over the values, kAfterTry the return from a value's subtree (its undo),
+  // kAfterAbsent the return from the "absent" subtree. It pauses only where nothing has been
+  // changed yet in the current phase, so a resumed run takes the same decisions.
+  while (depth_ > 0) {
+    Frame& f = stack_[depth_ - 1];
+    switch (f.phase) {
+      case Phase::kEnter: {
+        if (work_ >= pause_at_) {
+          return false;
+        }
+        // Every partial labeling is a solution (the open markers absent): keep the best so
+        // far, so that an exhausted budget still returns the deepest consistent labeling.
+        if (f.labeled > best_labeled_ || (f.labeled == best_labeled_ && f.cost < best_cost_)) {
+          best_labeled_ = f.labeled;
+          best_cost_ = f.cost;
+          for (std::size_t m = 0; m < n_; ++m) {
+            best_[m] = cur_[m] >= 0 ? cur_[m] : std::int16_t{-1};
+          }
+        }
+        if (work_ >= budget_ || work_ >= limit_ || best_labeled_ >= full_) {
+          --depth_;
+          break;
+        }
+        // Bound: every open marker with a candidate left could still be labeled.
+        int ub = f.labeled;
+        for (std::size_t m = 0; m < n_; ++m) {
+          if (in_comp_[m] != 0 && cur_[m] == kUnknown && anchored_[m] == 0 &&
+              (allow_fresh_ || nknown_[m] > 0) && available(m) > 0) {
+            ++ub;
+          }
+        }
+        if (ub < best_labeled_ || (ub == best_labeled_ && f.cost >= best_cost_)) {
+          --depth_;
+          break;
+        }
+        bool seed = false;
+        const int mi = pick(&seed);
+        if (mi < 0) {
+          --depth_;
+          break;
+        }
+        const auto m = static_cast<std::size_t>(mi);
+        // Candidates cheapest first.
+        std::size_t nc = 0;
+        for (std::size_t w = 0; w < kWords; ++w) {
+          std::uint64_t bits = dom_[m][w] & ~used_[w];
+          while (bits != 0U) {
+            const int b = std::countr_zero(bits);
+            bits &= bits - 1U;
+            const std::size_t p = w * 64 + static_cast<std::size_t>(b);
+            const float r2 = seed ? 0.0F : residual(m, p);
+            std::size_t k = nc++;
+            while (k > 0 && f.cc[k - 1] > r2) {
+              f.cand[k] = f.cand[k - 1];
+              f.cc[k] = f.cc[k - 1];
+              --k;
+            }
+            f.cand[k] = static_cast<std::int16_t>(p);
+            f.cc[k] = r2;
+          }
+        }
+        f.m = static_cast<std::int16_t>(m);
+        f.seed = seed;
+        f.nc = static_cast<std::uint16_t>(nc);
+        f.tries = static_cast<std::uint16_t>(seed ? nc : std::min(nc, max_branch_));
+        f.outer_limit = limit_;
+        f.k = 0;
+        f.phase = Phase::kLoop;
+        break;
       }
-      cand[k] = static_cast<std::int16_t>(p);
-      cc[k] = r2;
+      case Phase::kLoop: {
+        if (work_ >= pause_at_) {
+          return false;
+        }
+        const auto m = static_cast<std::size_t>(f.m);
+        bool pushed = false;
+        while (f.k < f.tries) {
+          if (work_ >= budget_ || work_ >= f.outer_limit) {
+            f.k = f.tries;  // out of work: on to "absent"
+            break;
+          }
+          const auto p = static_cast<std::size_t>(f.cand[f.k]);
+          if (!rigid_ok(m, pts_[p])) {
+            ++f.k;
+            continue;
+          }
+          if (f.seed) {
+            // Each seed point gets its share of what is left, so that a bad first seed cannot
+            // spend the whole budget.
+            const std::uint32_t left = std::min(budget_, f.outer_limit) - work_;
+            limit_ = work_ + left / static_cast<std::uint32_t>(f.tries - f.k);
+          }
+          // Label m with p: forward checking narrows its unknown neighbours' domains.
+          f.trail_mark = trail_size_;
+          cur_[m] = f.cand[f.k];
+          used_[p / 64] |= std::uint64_t{1} << (p % 64);
+          for (const Neighbor& nb : adj_[m]) {
+            const std::size_t o = nb.other;
+            if (known(o) || cur_[o] == kAbsent) {
+              continue;
+            }
+            if (trail_size_ < kTrail) {
+              trail_[trail_size_].marker = static_cast<std::uint8_t>(o);
+              trail_[trail_size_].dom = dom_[o];
+              ++trail_size_;
+              narrow(o, nb, pts_[p]);
+            }
+            ++nknown_[o];
+          }
+          f.phase = Phase::kAfterTry;
+          const int labeled = f.labeled + 1;
+          const float cost = f.cost + f.cc[f.k];
+          push_frame(labeled, cost);  // f may not be used after this
+          pushed = true;
+          break;
+        }
+        if (pushed) {
+          break;
+        }
+        if (greedy_ && f.tries > 0 && !f.seed) {
+          --depth_;  // first pass: one descent per seed
+          break;
+        }
+        // Absent (occluded, or a candidate that belongs to nobody).
+        cur_[m] = kAbsent;
+        f.phase = Phase::kAfterAbsent;
+        const int labeled = f.labeled;
+        const float cost = f.cost;
+        push_frame(labeled, cost);
+        break;
+      }
+      case Phase::kAfterTry: {
+        const auto m = static_cast<std::size_t>(f.m);
+        const auto p = static_cast<std::size_t>(f.cand[f.k]);
+        for (const Neighbor& nb : adj_[m]) {
+          const std::size_t o = nb.other;
+          if (!known(o) && cur_[o] != kAbsent && o != m) {
+            --nknown_[o];
+          }
+        }
+        while (trail_size_ > f.trail_mark) {
+          --trail_size_;
+          dom_[trail_[trail_size_].marker] = trail_[trail_size_].dom;
+        }
+        used_[p / 64] &= ~(std::uint64_t{1} << (p % 64));
+        cur_[m] = kUnknown;
+        limit_ = f.outer_limit;
+        ++f.k;
+        f.phase = Phase::kLoop;
+        break;
+      }
+      case Phase::kAfterAbsent:
+        cur_[static_cast<std::size_t>(f.m)] = kUnknown;
+        --depth_;
+        break;
     }
   }
-  const std::size_t tries = seed ? nc : std::min(nc, max_branch_);
-  const std::uint32_t outer_limit = limit_;
-  for (std::size_t k = 0; k < tries; ++k) {
-    if (work_ >= budget_ || work_ >= outer_limit) {
-      break;
-    }
-    const auto p = static_cast<std::size_t>(cand[k]);
-    if (!rigid_ok(m, pts_[p])) {
-      continue;
-    }
-    if (seed) {
-      // Each seed point gets its share of what is left, so that a bad first seed cannot spend
-      // the whole budget.
-      const std::uint32_t left = std::min(budget_, outer_limit) - work_;
-      limit_ = work_ + left / static_cast<std::uint32_t>(tries - k);
-    }
-    try_value(m, cand[k], labeled, cost + cc[k]);
-    limit_ = outer_limit;
-  }
-  if (greedy_ && tries > 0 && !seed) {
-    return;  // first pass: one descent per seed
-  }
-  // Absent (occluded, or a candidate that belongs to nobody).
-  cur_[m] = kAbsent;
-  dfs(labeled, cost);
-  cur_[m] = kUnknown;
-}
-
-void ScratchIdentifier::try_value(std::size_t m, std::int16_t p, int labeled, float cost) noexcept {
-  const auto pu = static_cast<std::size_t>(p);
-  const std::size_t mark = trail_size_;
-  cur_[m] = p;
-  used_[pu / 64] |= std::uint64_t{1} << (pu % 64);
-  for (const Neighbor& nb : adj_[m]) {
-    const std::size_t o = nb.other;
-    if (known(o) || cur_[o] == kAbsent) {
-      continue;
-    }
-    if (trail_size_ < kTrail) {
-      trail_[trail_size_].marker = static_cast<std::uint8_t>(o);
-      trail_[trail_size_].dom = dom_[o];
-      ++trail_size_;
-      narrow(o, nb, pts_[pu]);
-    }
-    ++nknown_[o];
-  }
-  dfs(labeled + 1, cost);
-  for (const Neighbor& nb : adj_[m]) {
-    const std::size_t o = nb.other;
-    if (!known(o) && cur_[o] != kAbsent && o != m) {
-      --nknown_[o];
-    }
-  }
-  while (trail_size_ > mark) {
-    --trail_size_;
-    dom_[trail_[trail_size_].marker] = trail_[trail_size_].dom;
-  }
-  used_[pu / 64] &= ~(std::uint64_t{1} << (pu % 64));
-  cur_[m] = kUnknown;
+  return true;
 }
 
 bool ScratchIdentifier::rigid_ok(std::size_t marker, const Vec3f& pos) noexcept {

@@ -23,6 +23,9 @@ struct DaemonConfig {
   std::string path;  // the file it came from, for messages
   double rate_hz = 200.0;
   std::uint32_t lag_frames = 0;  // output lag the engine may use for interpolation (0..50)
+  /// Work per cycle of the engine's identification from scratch (start-up, total loss): a
+  /// larger search goes on over the next cycles (0 = all in one cycle, unbounded).
+  std::uint32_t scratch_step_work = 100000;
   std::uint32_t max_frames_per_cycle = 4;
   std::uint32_t input_timeout_ms = 250;
   double stats_interval_s = 5.0;

@@ -1,8 +1,10 @@
 // Engine unit tests on synthetic scenes built to hit each rule: state transitions, association
 // under ties, ghost rules, swap repair, relabel by constraints, rigid prediction, scratch
 // identification, lag-N interpolation, the no-model mode.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <memory>
+#include <random>
 
 #include "core/engine/assignment.hpp"
 #include "core/engine/engine.hpp"
@@ -457,6 +459,61 @@ TEST_CASE("identification from scratch at start-up and after a total loss", "[en
   }
 }
 
+TEST_CASE("identification from scratch spread over frames labels the points it followed",
+          "[engine][scratch]") {
+  // Two moving bodies (rigid clusters of 7) and ghosts, a small work share per frame. With
+  // scratch_step_work the search runs a bounded share per frame on the first frame's points,
+  // followed frame to frame; when it ends the markers are labeled where they are then, the
+  // same as a search done in one frame; no frame before that labels anything.
+  Scene s;
+  s.marker_count = 14;
+  Body a;
+  a.markers = {0, 1, 2, 3, 4, 5, 6};
+  a.local = irregular_layout(7, 90.0F, 31);
+  a.origin = Vec3f(0, 0, 1000);
+  a.vel_mm_per_frame = Vec3f(4.0F, 0, 0);  // 0.8 m/s at 200 Hz
+  a.spin_rad_per_frame = 0.01F;
+  Body b;
+  b.markers = {7, 8, 9, 10, 11, 12, 13};
+  b.local = irregular_layout(7, 90.0F, 37);
+  b.origin = Vec3f(400, 100, 900);
+  b.vel_mm_per_frame = Vec3f(0, -3.0F, 1.0F);
+  b.spin_rad_per_frame = -0.02F;
+  s.bodies = {a, b};
+  const core::engine::MarkerModel model = model_of(s, true, true);
+  int frames_to_label[2] = {0, 0};
+  for (int variant = 0; variant < 2; ++variant) {
+    INFO((variant == 0 ? "one step" : "spread"));
+    core::engine::EngineConfig cfg = config200();
+    cfg.scratch_step_work = variant == 0 ? 0U : 100U;
+    Run r;
+    REQUIRE(r.engine->configure(model, cfg) == core::Status::kOk);
+    FrameBuilder fb(14);
+    fb.ids.assign(14, 0);
+    fb.ghosts = {Vec3f(200, 300, 1000), Vec3f(-100, 50, 1200)};
+    int labeled_at = -1;
+    for (int f = 0; f < 200 && labeled_at < 0; ++f) {
+      r.step(fb, s.positions(f));
+      int assigned = 0;
+      for (std::size_t m = 0; m < 14; ++m) {
+        assigned += r.engine->assigned_point(m) >= 0 ? 1 : 0;
+      }
+      if (assigned > 0) {
+        labeled_at = f;
+        for (std::size_t m = 0; m < 14; ++m) {
+          INFO("marker " << m << " frame " << f);
+          CHECK(r.correct(m));
+        }
+      }
+    }
+    REQUIRE(labeled_at >= 0);
+    frames_to_label[variant] = labeled_at;
+    CHECK(r.engine->scratch_runs() == 1);  // one search, not restarted
+  }
+  CHECK(frames_to_label[0] == 0);
+  CHECK(frames_to_label[1] > 2);  // really spread over frames
+}
+
 TEST_CASE("scratch identifier rejects the mirror image of a rigid cluster", "[engine][scratch]") {
   Scene s;
   s.marker_count = 5;
@@ -479,6 +536,69 @@ TEST_CASE("scratch identifier rejects the mirror image of a rigid cluster", "[en
   CHECK(ok.labeled == 5);
   for (std::int16_t m = 0; m < 5; ++m) {
     CHECK(pom[m] == m);
+  }
+}
+
+TEST_CASE("scratch search run in small quanta gives the one-shot labeling", "[engine][scratch]") {
+  // Three bodies of 7 markers with loose distances (many partial fits: a search that needs
+  // its branch and bound) plus ghosts, points shuffled. begin() + run(quantum) repeated, as
+  // the engine spreads a search over the loop's cycles, must end with the same labeling,
+  // cost and work as identify(), and no run() may go far past its quantum.
+  Scene s;
+  s.marker_count = 21;
+  for (int b = 0; b < 3; ++b) {
+    Body body;
+    for (int k = 0; k < 7; ++k) {
+      body.markers.push_back(static_cast<MarkerIndex>(7 * b + k));
+    }
+    body.local = irregular_layout(7, 90.0F, static_cast<std::uint32_t>(21 + b));
+    body.origin = Vec3f(400.0F * static_cast<float>(b), 0.0F, 1000.0F);
+    s.bodies.push_back(body);
+  }
+  const core::engine::MarkerModel model = model_of(s, false, true, 0.3F, 6.0F);
+  std::vector<Vec3f> pts = s.positions(0);
+  pts.erase(pts.begin() + 9);  // marker 9 hidden
+  for (int g = 0; g < 6; ++g) {
+    pts.push_back(pts[static_cast<std::size_t>(3 * g)] + Vec3f(25.0F, -15.0F, 10.0F));
+  }
+  std::mt19937 rng(5);
+  std::shuffle(pts.begin(), pts.end(), rng);
+  auto id = std::make_unique<core::engine::ScratchIdentifier>();
+  REQUIRE(id->configure(&model, core::engine::ScratchParams{}) == core::Status::kOk);
+  std::array<std::int16_t, core::kMaxMarkers> once{};
+  const auto r1 = id->identify(nullptr, nullptr, pts.data(), pts.size(), true, 200000, once.data());
+  REQUIRE(r1.labeled >= 18);
+  for (const std::uint32_t quantum : {50U, 777U, 5000U}) {
+    INFO("quantum " << quantum);
+    id->begin(nullptr, nullptr, pts.data(), pts.size(), true, 200000);
+    REQUIRE(id->busy());
+    int calls = 0;
+    std::uint32_t worst_over = 0;
+    for (;;) {
+      const std::uint32_t before = id->work();
+      const bool done = id->run(quantum);
+      ++calls;
+      const std::uint32_t spent = id->work() - before;
+      worst_over = std::max(worst_over, spent > quantum ? spent - quantum : 0U);
+      if (done) {
+        break;
+      }
+      REQUIRE(calls < 100000);
+    }
+    CHECK_FALSE(id->busy());
+    std::array<std::int16_t, core::kMaxMarkers> spread{};
+    const auto r2 = id->result(spread.data());
+    CHECK(r2.labeled == r1.labeled);
+    CHECK(r2.cost == r1.cost);
+    CHECK(r2.work == r1.work);
+    CHECK(r2.budget_exhausted == r1.budget_exhausted);
+    for (std::size_t m = 0; m < 21; ++m) {
+      CHECK(spread[m] == once[m]);
+    }
+    INFO("work " << r1.work << ", calls " << calls << ", worst overshoot " << worst_over);
+    CHECK(worst_over < 2000U);  // one step of the search past the quantum
+    CHECK(calls >= static_cast<int>(r1.work / (quantum + 2000U)));  // really spread
+    CHECK(calls > 1);
   }
 }
 

@@ -61,6 +61,7 @@ TEST_CASE("a valid config parses to its values") {
   const firmware::DaemonConfig& c = r.config;
   CHECK(c.rate_hz == 200.0);
   CHECK(c.lag_frames == 2);
+  CHECK(c.scratch_step_work == 100000);  // the default: a bounded share per cycle
   CHECK(c.input_timeout_ms == 300);
   CHECK(c.stats_interval_s == 2.5);
   CHECK(c.markers == 3);
@@ -97,6 +98,13 @@ TEST_CASE("every top-level field is validated and named") {
   rejects(with("rate_hz = 200", "rate_hz = 0"), "rate_hz", "found 0");
   rejects(with("rate_hz = 200", "rate_hz = \"fast\""), "rate_hz", "found a string");
   rejects(with("lag_frames = 2", "lag_frames = 51"), "lag_frames", "expected 0..50, found 51");
+  rejects(with("lag_frames = 2", "lag_frames = 2\nscratch_step_work = -1"), "scratch_step_work");
+  {
+    const firmware::ConfigResult r = firmware::parse_config(
+        with("lag_frames = 2", "lag_frames = 2\nscratch_step_work = 0"), "test.toml");
+    REQUIRE(r.ok());
+    CHECK(r.config.scratch_step_work == 0);  // the whole search in one cycle
+  }
   rejects(with("max_frames_per_cycle = 4", "max_frames_per_cycle = 0"), "max_frames_per_cycle");
   rejects(with("input_timeout_ms = 300", "input_timeout_ms = -5"), "input_timeout_ms");
   rejects(with("stats_interval_s = 2.5", "stats_interval_s = 0"), "stats_interval_s");

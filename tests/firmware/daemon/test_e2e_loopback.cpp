@@ -136,8 +136,8 @@ void check_engine_equals_clean(int lag) {
   const std::string g = env("GAPLESS_BIN");
   REQUIRE(run_sh(g + " model " + in + " -o " + model + " >" + dir + "/model.log 2>&1") == 0);
   REQUIRE(run_sh(g + " clean " + in + " -o " + clean + " --model " + model +
-                 " --mode realtime --lag " + std::to_string(lag) + " >" + dir +
-                 "/clean.log 2>&1") == 0);
+                 " --mode realtime --scratch-step-work 30000 --lag " + std::to_string(lag) + " >" +
+                 dir + "/clean.log 2>&1") == 0);
   const host_sim::Recording want = host_sim::io::read_recording(clean);
   REQUIRE(want.frame_count() == rec.frame_count());
 
@@ -145,7 +145,10 @@ void check_engine_equals_clean(int lag) {
   // gets frame_count - lag frames.
   const std::size_t expect_frames = rec.frame_count() - static_cast<std::size_t>(lag);
   std::ostringstream settings;
-  settings << "rate_hz = " << rec.rate_hz << "\nmodel = \"" << model << "\"\nlag_frames = " << lag;
+  // A small share of the search from scratch per frame on both sides: the start-up search
+  // spreads over several frames in the box as in `clean`.
+  settings << "rate_hz = " << rec.rate_hz << "\nmodel = \"" << model << "\"\nlag_frames = " << lag
+           << "\nscratch_step_work = 30000";
   const Pipeline p = run_pipeline(dir, in, settings.str(), "", expect_frames);
   INFO("send: " << p.send_log);
   INFO("listen: " << p.listen_log);

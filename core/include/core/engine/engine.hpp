@@ -142,6 +142,12 @@ struct EngineConfig {
   float pair_swap_gain = 3.0F;
   /// Work budget of one identification from scratch (distance checks; start-up, total loss).
   std::uint32_t scratch_budget = 10000000;
+  /// Work of that search per step (0 = the whole search in the step that starts it, the
+  /// offline tools' setting): a larger search goes on over the next frames on the points it
+  /// started with, followed frame to frame, and labels them when it ends (those frames stay
+  /// unlabeled). About 14 ns per unit on the development host; gaplessd sets 10^5 (~1.4 ms of
+  /// a 5 ms cycle there; `scratch_step_work` in its config, docs/deploy.md).
+  std::uint32_t scratch_step_work = 0;
   /// Work budget of the per-frame identification of candidate tracks against the measured
   /// markers (anchored search). As large as the scratch budget by default: a search cut short
   /// finds nothing and is tried again in the next frame while the candidate lives. A cap of 2e5
@@ -294,6 +300,9 @@ class Engine {
   void identify_candidates() noexcept;
   void note_continued_candidate(std::size_t k) noexcept;
   void identify_from_scratch() noexcept;
+  // The search under way: its points' indices in the current frame (-1 lost) and positions.
+  void follow_scratch_points() noexcept;
+  void apply_scratch() noexcept;
   void assign(std::size_t m, int point, std::uint32_t sid) noexcept;
   void update_tracks() noexcept;
   void write_output(const PointFrame& in, MarkerFrame& out) noexcept;
@@ -343,6 +352,13 @@ class Engine {
   std::uint64_t last_frame_number_ = 0;
   std::uint64_t scratch_runs_ = 0;
   std::uint64_t scratch_frame_ = ~std::uint64_t{0};
+  bool scratch_job_ = false;
+  std::size_t job_n_ = 0;
+  std::uint64_t job_frame_ = 0;  // frame the search under way started on
+  std::array<std::int16_t, kMaxPoints> job_point_{};
+  std::array<Vec3f, kMaxPoints> job_pos_{};
+  std::array<Vec3f, kMaxPoints> job_vel_{};  // mm per frame
+  std::array<std::uint8_t, kMaxPoints> job_has_vel_{};
 };
 
 }  // namespace core::engine

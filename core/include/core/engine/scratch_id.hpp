@@ -9,8 +9,13 @@
 // which rejects mirror-image labelings. Without any known marker (start-up, total loss) every
 // point is tried for a seed marker, each seed with its share of the work budget. With anchors
 // (markers already known this frame) it labels candidate points against them.
+// The search is an explicit-stack machine: begin() sets it up on a copy of the points, run()
+// advances it by a work quantum and may be called again in later frames until it reports done
+// (a search spread over the loop's cycles); identify() is begin() + run() to the end. Pausing
+// changes no decision: the labeling is the same however the work is split.
 // Callers: core::engine::Engine; tests. Cost: bounded by `budget` distance checks (+ one 3x3 SVD
-// per rigid check); no heap, no exceptions, recursion depth <= kMaxMarkers. Units: mm.
+// per rigid check), run() by its quantum plus one step of the search (at most one narrowing
+// and one candidate sort); no heap, no exceptions, no recursion. Units: mm.
 #pragma once
 
 #include <array>
@@ -53,6 +58,21 @@ class ScratchIdentifier {
                          std::size_t npoints, bool allow_fresh, std::uint32_t budget,
                          std::int16_t* point_of_marker) noexcept;
 
+  /// Starts a search as identify() does (the points and anchors are copied); nothing is
+  /// searched yet. A search already under way is abandoned.
+  void begin(const Vec3f* anchor_mm, const std::uint8_t* anchored, const Vec3f* points,
+             std::size_t npoints, bool allow_fresh, std::uint32_t budget) noexcept;
+  /// Advances the search by about `quantum` distance checks; true when it has finished (then
+  /// result() holds the labeling). Without a search under way: true.
+  bool run(std::uint32_t quantum) noexcept;
+  /// The finished search's labeling (point indices into begin()'s points) and its figures.
+  ScratchResult result(std::int16_t* point_of_marker) const noexcept;
+  [[nodiscard]] bool busy() const noexcept {
+    return stage_ != Stage::kIdle && stage_ != Stage::kDone;
+  }
+  /// Work spent so far by the search under way (or the last one).
+  [[nodiscard]] std::uint32_t work() const noexcept { return work_; }
+
  private:
   static constexpr std::size_t kWords = (kMaxPoints + 63) / 64;
   using Bits = std::array<std::uint64_t, kWords>;
@@ -69,10 +89,33 @@ class ScratchIdentifier {
   static constexpr std::int16_t kUnknown = -1;
   static constexpr std::int16_t kAbsent = -2;
 
-  void dfs(int labeled, float cost) noexcept;
-  void try_value(std::size_t m, std::int16_t p, int labeled, float cost) noexcept;
+  enum class Stage : std::uint8_t { kIdle, kNextComponent, kGreedy, kBranch, kDone };
+  enum class Phase : std::uint8_t { kEnter, kLoop, kAfterTry, kAfterAbsent };
+  // One level of the depth-first search (what a recursive call would hold).
+  struct Frame {
+    int labeled = 0;
+    float cost = 0.0F;
+    std::uint32_t outer_limit = 0;
+    std::size_t trail_mark = 0;
+    std::int16_t m = -1;
+    std::uint16_t nc = 0;
+    std::uint16_t tries = 0;
+    std::uint16_t k = 0;
+    bool seed = false;
+    Phase phase = Phase::kEnter;
+    std::array<std::int16_t, kMaxPoints> cand{};
+    std::array<float, kMaxPoints> cc{};
+  };
+  static constexpr std::size_t kMaxDepth = kMaxMarkers + 2;
+
+  void push_frame(int labeled, float cost) noexcept;
+  // Runs the search of the current component until it ends (true) or the work reaches
+  // pause_at_ (false).
+  bool step_search() noexcept;
+  void start_component_search(std::uint32_t limit) noexcept;
+  bool next_component() noexcept;
+  void finish_component() noexcept;
   int pick(bool* seed) noexcept;
-  void search_component(std::uint32_t limit) noexcept;
   float residual(std::size_t m, std::size_t p) noexcept;
   bool rigid_ok(std::size_t marker, const Vec3f& pos) noexcept;
   void narrow(std::size_t n, const Neighbor& nb, const Vec3f& at) noexcept;
@@ -93,7 +136,7 @@ class ScratchIdentifier {
   std::size_t n_ = 0;
   std::array<std::uint8_t, kMaxMarkers> anchored_{};
   std::array<Vec3f, kMaxMarkers> anchor_{};
-  const Vec3f* pts_ = nullptr;
+  std::array<Vec3f, kMaxPoints> pts_{};
   std::size_t npts_ = 0;
   bool allow_fresh_ = false;
   std::array<std::int16_t, kMaxMarkers> cur_{};
@@ -113,6 +156,18 @@ class ScratchIdentifier {
   int full_ = 0;             // the most markers a labeling can have
   bool greedy_ = false;
   std::size_t max_branch_ = kMaxBranch;
+
+  // The machine.
+  Stage stage_ = Stage::kIdle;
+  std::array<Frame, kMaxDepth> stack_{};
+  std::size_t depth_ = 0;
+  std::uint32_t pause_at_ = 0;
+  std::uint32_t saved_budget_ = 0;
+  std::array<std::uint8_t, kMaxMarkers> done_{};
+  std::array<std::uint8_t, kMaxMarkers> queue_{};
+  std::size_t comp_size_ = 0;
+  int labeled_total_ = 0;
+  float cost_total_ = 0.0F;
 };
 
 }  // namespace core::engine
