@@ -91,7 +91,7 @@ firmware::FrameProcessor* make_processor(const firmware::DaemonConfig& cfg,
                                          const core::engine::MarkerModel* model,
                                          std::string& error) {
   if (model != nullptr) {
-    static firmware::EngineProcessor engine;  // ~1.3 MB: a static
+    static firmware::EngineProcessor engine;  // ~1.7 MB: a static
     core::engine::EngineConfig ec;
     ec.rate_hz = static_cast<float>(cfg.rate_hz);
     ec.scratch_step_work = cfg.scratch_step_work;

@@ -263,7 +263,7 @@ TEST_CASE("the engine processor in the loop: lag N publishes N frames fewer, no 
 
   constexpr int kLag = 5;
   constexpr std::uint64_t kFrames = 10000;
-  static firmware::EngineProcessor engine;  // ~1.3 MB
+  static firmware::EngineProcessor engine;  // ~1.7 MB
   core::engine::EngineConfig ec;
   ec.rate_hz = 200.0F;
   REQUIRE(engine.configure(model, ec, kLag) == core::Status::kOk);

@@ -14,7 +14,7 @@
 // Callers: host_sim (clean, sim), firmware when a lag is configured, tests.
 // Cost: engine step + O(M x N) for the closed gaps of this frame + O(N x (C + degree)) per
 // label correction (C = candidate points in a frame); no heap, no exceptions.
-// Large object (~1.3 MB): static or allocated once in the configure phase. Units: mm, frames.
+// Large object (~1.7 MB): static or allocated once in the configure phase. Units: mm, frames.
 #pragma once
 
 #include <array>
