@@ -1520,6 +1520,32 @@ void Engine::apply_scratch() noexcept {
       --counters_.new_tracks;
     }
   }
+  // The earlier frames of the search: each point was a candidate track meanwhile (created
+  // from the point in the previous frame, so at exactly its position then). That track
+  // becomes the marker, and the lag buffer labels its held frames back (a late
+  // identification).
+  for (std::size_t m = 0; m < n; ++m) {
+    if (tracks_[m].point < 0 || pom[m] < 0) {
+      continue;
+    }
+    const Vec3f prev = job_prev_pos_[static_cast<std::size_t>(pom[m])];
+    for (std::size_t c = 0; c < kMaxPoints; ++c) {
+      Candidate& cd = cands_[c];
+      if (!cd.alive || cd.pos_mm != prev) {
+        continue;
+      }
+      cd.alive = false;
+      if (cd.age > 0) {
+        LabelCorrection lc;
+        lc.kind = LabelCorrection::Kind::kLate;
+        lc.a = static_cast<std::uint16_t>(m);
+        lc.candidate = static_cast<std::uint16_t>(c);
+        lc.frames_back = static_cast<std::uint16_t>(cd.age);
+        (void)corrections_.push_back(lc);
+      }
+      break;
+    }
+  }
 }
 
 void Engine::follow_scratch_points() noexcept {
@@ -1570,6 +1596,7 @@ void Engine::follow_scratch_points() noexcept {
     const std::int16_t p = cand[k];
     if (p >= 0 && nearest_job[static_cast<std::size_t>(p)] == static_cast<std::int16_t>(k)) {
       const Vec3f now = pts_[static_cast<std::size_t>(p)];
+      job_prev_pos_[k] = job_pos_[k];
       job_vel_[k] = (now - job_pos_[k]) / adv;
       job_has_vel_[k] = 1;
       job_point_[k] = p;

@@ -512,6 +512,31 @@ TEST_CASE("identification from scratch spread over frames labels the points it f
   }
   CHECK(frames_to_label[0] == 0);
   CHECK(frames_to_label[1] > 2);  // really spread over frames
+  // With an output lag longer than the search, the frames it covered are labeled back: the
+  // search's points were candidate tracks meanwhile, identified late.
+  core::engine::EngineConfig cfg = config200();
+  cfg.scratch_step_work = 100U;
+  auto le = std::make_unique<core::engine::LaggedEngine>();
+  REQUIRE(le->configure(model, cfg, 40) == core::Status::kOk);
+  FrameBuilder fb(14);
+  fb.ids.assign(14, 0);
+  std::vector<core::MarkerFrame> outs;
+  core::MarkerFrame out;
+  for (int f = 0; f < 80; ++f) {
+    if (le->step(fb.build(s.positions(f), static_cast<std::uint64_t>(f + 1)), out)) {
+      outs.push_back(out);
+    }
+  }
+  REQUIRE(outs.size() == 40);
+  CHECK(le->corrected_samples() > 0);
+  for (std::size_t e = 0; e < outs.size(); ++e) {
+    const std::vector<Vec3f> truth = s.positions(static_cast<int>(e));
+    for (std::size_t m = 0; m < 14; ++m) {
+      INFO("frame " << e << " marker " << m);
+      REQUIRE(core::has_position(outs[e].markers[m].state));
+      CHECK((outs[e].markers[m].pos_mm - truth[m]).norm() < 1.0F);
+    }
+  }
 }
 
 TEST_CASE("scratch identifier rejects the mirror image of a rigid cluster", "[engine][scratch]") {

@@ -357,7 +357,8 @@ class Engine {
   std::uint64_t job_frame_ = 0;  // frame the search under way started on
   std::array<std::int16_t, kMaxPoints> job_point_{};
   std::array<Vec3f, kMaxPoints> job_pos_{};
-  std::array<Vec3f, kMaxPoints> job_vel_{};  // mm per frame
+  std::array<Vec3f, kMaxPoints> job_vel_{};       // mm per frame
+  std::array<Vec3f, kMaxPoints> job_prev_pos_{};  // where it was in the previous frame
   std::array<std::uint8_t, kMaxPoints> job_has_vel_{};
 };
 
