@@ -1200,15 +1200,19 @@ void Engine::note_continued_candidate(std::size_t k) noexcept {
       d *= 0.25F;
     }
     if (d < 0.5F * config_.gate_max_mm) {
-      LabelCorrection lc;
-      lc.kind = LabelCorrection::Kind::kLate;
-      lc.a = static_cast<std::uint16_t>(m);
-      lc.candidate = static_cast<std::uint16_t>(k);
-      lc.frames_back = static_cast<std::uint16_t>(c.age);
-      (void)corrections_.push_back(lc);
+      push_late(m, k, c.age);
       return;
     }
   }
+}
+
+void Engine::push_late(std::size_t m, std::size_t candidate, int frames_back) noexcept {
+  LabelCorrection lc;
+  lc.kind = LabelCorrection::Kind::kLate;
+  lc.a = static_cast<std::uint16_t>(m);
+  lc.candidate = static_cast<std::uint16_t>(candidate);
+  lc.frames_back = static_cast<std::uint16_t>(frames_back);
+  (void)corrections_.push_back(lc);
 }
 
 void Engine::identify_candidates() noexcept {
@@ -1238,12 +1242,7 @@ void Engine::identify_candidates() noexcept {
     c.alive = false;
     ++counters_.new_tracks;
     if (c.age > 1) {
-      LabelCorrection lc;
-      lc.kind = LabelCorrection::Kind::kLate;
-      lc.a = static_cast<std::uint16_t>(m);
-      lc.candidate = static_cast<std::uint16_t>(cidx[ci]);
-      lc.frames_back = static_cast<std::uint16_t>(c.age - 1);
-      (void)corrections_.push_back(lc);
+      push_late(m, static_cast<std::size_t>(cidx[ci]), c.age - 1);
     }
   };
   std::array<std::uint8_t, kMaxPoints> taken{};
@@ -1536,12 +1535,7 @@ void Engine::apply_scratch() noexcept {
       }
       cd.alive = false;
       if (cd.age > 0) {
-        LabelCorrection lc;
-        lc.kind = LabelCorrection::Kind::kLate;
-        lc.a = static_cast<std::uint16_t>(m);
-        lc.candidate = static_cast<std::uint16_t>(c);
-        lc.frames_back = static_cast<std::uint16_t>(cd.age);
-        (void)corrections_.push_back(lc);
+        push_late(m, c, cd.age);
       }
       break;
     }

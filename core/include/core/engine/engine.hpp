@@ -303,6 +303,9 @@ class Engine {
   // The search under way: its points' indices in the current frame (-1 lost) and positions.
   void follow_scratch_points() noexcept;
   void apply_scratch() noexcept;
+  // Reports a late identification: marker m is the candidate track that held its points for
+  // frames_back earlier frames (the lag labels them back).
+  void push_late(std::size_t m, std::size_t candidate, int frames_back) noexcept;
   void assign(std::size_t m, int point, std::uint32_t sid) noexcept;
   void update_tracks() noexcept;
   void write_output(const PointFrame& in, MarkerFrame& out) noexcept;
