@@ -1453,8 +1453,7 @@ void Engine::identify_from_scratch() noexcept {
       alive += job_point_[k] >= 0 ? 1 : 0;
     }
     if (alive >= std::min(3, static_cast<int>(n))) {
-      if (scratch_.run(config_.scratch_step_work == 0 ? ~std::uint32_t{0}
-                                                      : config_.scratch_step_work)) {
+      if (scratch_.run(scratch_quantum())) {
         scratch_job_ = false;
         apply_scratch();
       }
@@ -1473,10 +1472,9 @@ void Engine::identify_from_scratch() noexcept {
     job_point_[k] = fi[k];
     job_pos_[k] = fp[k];
     job_vel_[k] = Vec3f::Zero();
-    job_has_vel_[k] = 0;
   }
-  if (!scratch_.run(config_.scratch_step_work == 0 ? ~std::uint32_t{0}
-                                                   : config_.scratch_step_work)) {
+  job_followed_ = false;
+  if (!scratch_.run(scratch_quantum())) {
     scratch_job_ = true;  // goes on in the next frames
     return;
   }
@@ -1502,22 +1500,6 @@ void Engine::apply_scratch() noexcept {
   }
   if (job_frame_ == frames_) {
     return;  // labeled in the frame it was searched on
-  }
-  // Points followed over frames may have moved on to another marker's point (the one they
-  // stood for hidden meanwhile): a label that breaks half or more of its checked
-  // constraints against the others is dropped (its point goes on as a candidate).
-  for (std::size_t m = 0; m < n; ++m) {
-    const int p = tracks_[m].point;
-    if (p < 0 || pom[m] < 0) {
-      continue;
-    }
-    int checked = 0;
-    const float bad = constraint_score(m, pts_[static_cast<std::size_t>(p)], &checked, nullptr);
-    if (bad >= 1.0F && 2.0F * bad >= static_cast<float>(checked)) {
-      owner_[static_cast<std::size_t>(p)] = -1;
-      tracks_[m].point = -1;
-      --counters_.new_tracks;
-    }
   }
   // The earlier frames of the search: each point was a candidate track meanwhile (created
   // from the point in the previous frame, so at exactly its position then). That track
@@ -1564,9 +1546,8 @@ void Engine::follow_scratch_points() noexcept {
     }
     const Vec3f expect = job_pos_[k] + job_vel_[k] * adv;
     const float reach =
-        job_has_vel_[k] != 0
-            ? std::min(fastest, config_.gate_min_mm + 0.5F * job_vel_[k].norm() * adv)
-            : std::max(config_.gate_min_mm, fastest);
+        job_followed_ ? std::min(fastest, config_.gate_min_mm + 0.5F * job_vel_[k].norm() * adv)
+                      : std::max(config_.gate_min_mm, fastest);
     float best = reach * reach;
     for (std::size_t p = 0; p < npts_; ++p) {
       if (owner_[p] != -1) {
@@ -1592,13 +1573,13 @@ void Engine::follow_scratch_points() noexcept {
       const Vec3f now = pts_[static_cast<std::size_t>(p)];
       job_prev_pos_[k] = job_pos_[k];
       job_vel_[k] = (now - job_pos_[k]) / adv;
-      job_has_vel_[k] = 1;
       job_point_[k] = p;
       job_pos_[k] = now;
     } else {
       job_point_[k] = -1;
     }
   }
+  job_followed_ = true;  // every point still followed has a velocity now
 }
 
 void Engine::update_tracks() noexcept {

@@ -303,6 +303,9 @@ class Engine {
   // The search under way: its points' indices in the current frame (-1 lost) and positions.
   void follow_scratch_points() noexcept;
   void apply_scratch() noexcept;
+  [[nodiscard]] std::uint32_t scratch_quantum() const noexcept {
+    return config_.scratch_step_work == 0 ? ~std::uint32_t{0} : config_.scratch_step_work;
+  }
   // Reports a late identification: marker m is the candidate track that held its points for
   // frames_back earlier frames (the lag labels them back).
   void push_late(std::size_t m, std::size_t candidate, int frames_back) noexcept;
@@ -362,7 +365,7 @@ class Engine {
   std::array<Vec3f, kMaxPoints> job_pos_{};
   std::array<Vec3f, kMaxPoints> job_vel_{};       // mm per frame
   std::array<Vec3f, kMaxPoints> job_prev_pos_{};  // where it was in the previous frame
-  std::array<std::uint8_t, kMaxPoints> job_has_vel_{};
+  bool job_followed_ = false;  // followed at least once: the velocities are known
 };
 
 }  // namespace core::engine
