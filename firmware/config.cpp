@@ -351,7 +351,7 @@ void read_root(Checker& c, const toml::table& root, DaemonConfig& cfg) {
   cfg.rate_hz = c.number(root, "", "rate_hz", 1.0, 2000.0, 200.0);
   cfg.lag_frames = static_cast<std::uint32_t>(c.integer(root, "", "lag_frames", 0, 50, 0));
   cfg.scratch_step_work = static_cast<std::uint32_t>(
-      c.integer(root, "", "scratch_step_work", 0, 1'000'000'000, 100'000));
+      c.integer(root, "", "scratch_step_work", 0, 1'000'000'000, DaemonConfig{}.scratch_step_work));
   cfg.max_frames_per_cycle =
       static_cast<std::uint32_t>(c.integer(root, "", "max_frames_per_cycle", 1, 64, 4));
   cfg.input_timeout_ms =
