@@ -151,6 +151,41 @@ void LaggedEngine::apply_exchange(std::size_t a, std::size_t b) noexcept {
   }
 }
 
+void LaggedEngine::hermite_blend(std::size_t m, std::size_t late, std::size_t gap,
+                                 const Vec3f& before2, const Vec3f& before, const Vec3f& data,
+                                 const Vec3f& err) noexcept {
+  // Every gap frame holds a prediction. c_j: the prediction corrected by the error at the
+  // reappearance (growing linearly over the gap). h_j: the cubic Hermite curve between the
+  // two measured ends, with the measured velocity at the start and the corrected prediction's
+  // last step as the velocity at the end. The output is c + a (h - c), a = |err|^2 / (|err|^2
+  // + k^2 + s^2): a prediction that met the reappearance closely (a rigid or neighbour fit)
+  // keeps its shape; one that drifted (own history on a curved path) gives way to the curve.
+  // s: the prediction's first gap frame against the measured start extrapolated one frame.
+  const float span = static_cast<float>(gap + 1);
+  const auto corrected = [&](std::size_t j) {
+    const float w = static_cast<float>(gap + 1 - j) / span;
+    return Vec3f(ring_[slot_back(late + j)].markers[m].pos_mm + w * err);
+  };
+  const Vec3f v0 = (before - before2) * span;  // per gap span (the curve's unit of time)
+  const Vec3f v1 = (data - corrected(1)) * span;
+  const float e2 = err.squaredNorm();
+  // Where the measured start disagrees with the prediction's start (a mislabeled sample just
+  // before the gap), the curve is not trusted either.
+  const float s2 = (corrected(gap) - (before + (before - before2))).squaredNorm();
+  const float a = e2 / (e2 + kHermiteBlendMm * kHermiteBlendMm + s2);
+  for (std::size_t j = 1; j <= gap; ++j) {
+    MarkerSample& gs = ring_[slot_back(late + j)].markers[m];
+    const float t = static_cast<float>(gap + 1 - j) / span;
+    const float t2 = t * t;
+    const float t3 = t2 * t;
+    const Vec3f h = (2.0F * t3 - 3.0F * t2 + 1.0F) * before + (t3 - 2.0F * t2 + t) * v0 +
+                    (3.0F * t2 - 2.0F * t3) * data + (t3 - t2) * v1;
+    const Vec3f c = corrected(j);
+    gs.pos_mm = c + a * (h - c);
+    gs.state = MarkerState::kInterpolated;
+  }
+}
+
 void LaggedEngine::close_gaps(std::size_t slot) noexcept {
   MarkerFrame& cur = ring_[slot];
   const std::size_t n = engine_.marker_count();
@@ -202,18 +237,31 @@ void LaggedEngine::close_gaps(std::size_t slot) noexcept {
       const bool have_before =
           before_held && has_position(b.state) && b.state != MarkerState::kPredicted;
       const Vec3f before = have_before ? b.pos_mm : data;
-      for (std::size_t j = 1; j <= gap; ++j) {
-        // j frames back from the reappearance; weight of the correction there.
-        MarkerSample& gs = ring_[slot_back(late + j)].markers[m];
-        const float w = static_cast<float>(gap + 1 - j) / static_cast<float>(gap + 1);
-        if (gs.state == MarkerState::kPredicted && have_pred) {
-          gs.pos_mm += w * err;
-        } else if (have_before) {
-          gs.pos_mm = before + w * (data - before);
-        } else {
-          continue;
+      // The measured sample before that one gives the velocity at the gap's start.
+      const bool before2_held = late + gap + 2 <= held;
+      const MarkerSample& b2 = ring_[slot_back(before2_held ? late + gap + 2 : 0)].markers[m];
+      const bool have_before2 = have_before && before2_held && has_position(b2.state) &&
+                                b2.state != MarkerState::kPredicted;
+      bool all_predicted = have_pred;
+      for (std::size_t j = 1; j <= gap && all_predicted; ++j) {
+        all_predicted = ring_[slot_back(late + j)].markers[m].state == MarkerState::kPredicted;
+      }
+      if (all_predicted && have_before2) {
+        hermite_blend(m, late, gap, b2.pos_mm, before, data, err);
+      } else {
+        for (std::size_t j = 1; j <= gap; ++j) {
+          // j frames back from the reappearance; weight of the correction there.
+          MarkerSample& gs = ring_[slot_back(late + j)].markers[m];
+          const float w = static_cast<float>(gap + 1 - j) / static_cast<float>(gap + 1);
+          if (gs.state == MarkerState::kPredicted && have_pred) {
+            gs.pos_mm += w * err;
+          } else if (have_before) {
+            gs.pos_mm = before + w * (data - before);
+          } else {
+            continue;
+          }
+          gs.state = MarkerState::kInterpolated;
         }
-        gs.state = MarkerState::kInterpolated;
       }
     } else if (late > 0 && have_pred && consecutive && last > late) {
       // Labeled back but the gap began before the held frames: the held predictions are

@@ -1006,6 +1006,47 @@ TEST_CASE("lag N interpolates gaps shorter than N from both ends", "[engine][lag
   }
 }
 
+TEST_CASE("lag N follows a fast curved path between the measured ends", "[engine][lag]") {
+  // Marker 0 on a circle at 1.2 m/s, hidden 20 frames: the average-velocity extrapolation is
+  // up to 56 mm off, and correcting it linearly over the gap leaves the curvature (9.8 mm at
+  // worst, measured with the blend switched off); with that large an error at the reappearance
+  // the Hermite curve between the measured ends takes over (5.8 mm: its end velocity is the
+  // corrected prediction's last step, a chord of the arc).
+  Scene s = two_bodies();
+  core::engine::MarkerModel model = model_of(s, false, false);
+  auto pos = [&](int f) {
+    std::vector<Vec3f> p = s.positions(f);
+    const float t = static_cast<float>(f) * 0.005F;
+    p[0] = Vec3f(200.0F * std::cos(6.0F * t), 200.0F * std::sin(6.0F * t), 1000.0F);
+    return p;
+  };
+  float worst[2] = {0.0F, 0.0F};
+  for (int lag : {0, 25}) {
+    auto le = std::make_unique<core::engine::LaggedEngine>();
+    REQUIRE(le->configure(model, config200(), lag) == core::Status::kOk);
+    FrameBuilder fb(8);
+    std::vector<core::MarkerFrame> outs;
+    core::MarkerFrame out;
+    for (int f = 0; f < 120; ++f) {
+      fb.hidden[0] = f >= 60 && f < 80;
+      if (le->step(fb.build(pos(f), static_cast<std::uint64_t>(f + 1)), out)) {
+        outs.push_back(out);
+      }
+    }
+    while (le->flush(out)) {
+      outs.push_back(out);
+    }
+    REQUIRE(outs.size() == 120);
+    for (int f = 60; f < 80; ++f) {
+      const core::MarkerSample& smp = outs[static_cast<std::size_t>(f)].markers[0];
+      worst[lag == 0 ? 0 : 1] = std::max(worst[lag == 0 ? 0 : 1], (smp.pos_mm - pos(f)[0]).norm());
+    }
+  }
+  INFO("worst error lag 0 " << worst[0] << " mm, lag 25 " << worst[1] << " mm");
+  CHECK(worst[0] > 20.0F);
+  CHECK(worst[1] < 7.5F);
+}
+
 namespace {
 
 // Runs a LaggedEngine over frames from `make` (frame f -> PointFrame + truth of its points) and

@@ -3,8 +3,9 @@
 // a gap that closes within the window is filled from both ends (state interpolated): the
 // engine's per-frame predictions (rigid fit / constraints / own history) are corrected by the
 // error they had at the reappearance, growing linearly over the gap (zero at the last
-// measurement); frames without any prediction are interpolated linearly between the two
-// measurements. The reappearance blend is then unnecessary and the data is output directly.
+// measurement), and blended with a cubic Hermite curve between the measured ends, the more
+// the larger that error was; frames without any prediction are interpolated linearly between
+// the two measurements. The reappearance blend is then unnecessary and the data is output directly.
 // Look-back: the engine's label corrections (Engine::corrections()) are applied to the frames
 // still held: a marker identified late from a candidate track gets the candidate's points in
 // the earlier frames (they were unlabeled), and an exchange of two markers' points (relabel) is
@@ -26,6 +27,11 @@
 namespace core::engine {
 
 inline constexpr int kMaxLagFrames = 50;
+/// Error at the reappearance (mm) at which a closed gap's fill is half the corrected
+/// prediction, half the Hermite curve between the measured ends (see hermite_blend). Pooled
+/// over fault seeds 1-16 (docs/ENGINE.md; before the start term s was added), 10 mm was better
+/// than 3, 6, 15 and 30 mm.
+inline constexpr float kHermiteBlendMm = 10.0F;
 
 class LaggedEngine {
  public:
@@ -55,6 +61,8 @@ class LaggedEngine {
   void apply_late(std::size_t m, std::size_t candidate, std::size_t frames_back) noexcept;
   void apply_exchange(std::size_t a, std::size_t b) noexcept;
   void close_gaps(std::size_t slot) noexcept;
+  void hermite_blend(std::size_t m, std::size_t late, std::size_t gap, const Vec3f& before2,
+                     const Vec3f& before, const Vec3f& data, const Vec3f& err) noexcept;
   void emit(MarkerFrame& out) noexcept;
   [[nodiscard]] std::size_t slot_back(std::size_t k) const noexcept {
     return (head_ + kSlots - k) % kSlots;
