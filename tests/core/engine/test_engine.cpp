@@ -961,49 +961,70 @@ TEST_CASE("dropped input frames advance the predictions", "[engine][states]") {
   }
 }
 
-TEST_CASE("lag N interpolates gaps shorter than N from both ends", "[engine][lag]") {
-  Scene s = two_bodies();
-  // Marker 0 on a curved path only: average velocity extrapolation drifts, interpolation not.
-  core::engine::MarkerModel model = model_of(s, false, false);
-  float worst_by_lag[2] = {0.0F, 0.0F};
-  for (int lag : {0, 20}) {
-    auto le = std::make_unique<core::engine::LaggedEngine>();
-    REQUIRE(le->configure(model, config200(), lag) == core::Status::kOk);
-    FrameBuilder fb(8);
-    std::vector<core::MarkerFrame> outs;
-    core::MarkerFrame out;
-    auto pos = [&](int f) {
-      std::vector<Vec3f> p = s.positions(f);
-      const float t = static_cast<float>(f) * 0.005F;
-      p[0] = Vec3f(200.0F * std::cos(3.0F * t), 200.0F * std::sin(3.0F * t), 1000.0F);
-      return p;
-    };
-    for (int f = 0; f < 120; ++f) {
-      fb.hidden[0] = f >= 60 && f < 75;  // 15 frames
-      if (le->step(fb.build(pos(f), static_cast<std::uint64_t>(f + 1)), out)) {
-        outs.push_back(out);
-      }
+namespace {
+
+// Two bodies with marker 0 moved onto a circle of 200 mm at `omega` rad/s (200 Hz) and hidden
+// in frames [hide_begin, hide_end); the LaggedEngine's 120 output frames at `lag`.
+struct CircleRun {
+  std::vector<core::MarkerFrame> outs;
+  Vec3f truth(int f) const {
+    const float t = static_cast<float>(f) * 0.005F;
+    return Vec3f(200.0F * std::cos(omega * t), 200.0F * std::sin(omega * t), 1000.0F);
+  }
+  // Largest error of marker 0 over the hidden frames.
+  float worst() const {
+    float w = 0.0F;
+    for (int f = hide_begin; f < hide_end; ++f) {
+      w = std::max(w, (outs[static_cast<std::size_t>(f)].markers[0].pos_mm - truth(f)).norm());
     }
-    while (le->flush(out)) {
-      outs.push_back(out);
-    }
-    REQUIRE(outs.size() == 120);
-    float worst = 0.0F;
-    for (int f = 60; f < 75; ++f) {
-      const core::MarkerSample& smp = outs[static_cast<std::size_t>(f)].markers[0];
-      CHECK(smp.state == (lag == 0 ? MarkerState::kPredicted : MarkerState::kInterpolated));
-      worst = std::max(worst, (smp.pos_mm - pos(f)[0]).norm());
-    }
-    worst_by_lag[lag == 0 ? 0 : 1] = worst;
-    if (lag == 0) {
-      CHECK(worst > 2.0F);
-    } else {
-      // The extrapolation's error at the reappearance is removed; what is left is its curvature.
-      CHECK(worst < 0.3F * worst_by_lag[0]);
-      // No blend after an interpolated gap: the data is output directly.
-      CHECK(outs[75].markers[0].state == MarkerState::kMeasured);
+    return w;
+  }
+  float omega = 0.0F;
+  int hide_begin = 0;
+  int hide_end = 0;
+};
+
+CircleRun run_circle(int lag, float omega, int hide_begin, int hide_end) {
+  const Scene s = two_bodies();
+  const core::engine::MarkerModel model = model_of(s, false, false);
+  CircleRun r;
+  r.omega = omega;
+  r.hide_begin = hide_begin;
+  r.hide_end = hide_end;
+  auto le = std::make_unique<core::engine::LaggedEngine>();
+  REQUIRE(le->configure(model, config200(), lag) == core::Status::kOk);
+  FrameBuilder fb(8);
+  core::MarkerFrame out;
+  for (int f = 0; f < 120; ++f) {
+    std::vector<Vec3f> p = s.positions(f);
+    p[0] = r.truth(f);
+    fb.hidden[0] = f >= hide_begin && f < hide_end;
+    if (le->step(fb.build(p, static_cast<std::uint64_t>(f + 1)), out)) {
+      r.outs.push_back(out);
     }
   }
+  while (le->flush(out)) {
+    r.outs.push_back(out);
+  }
+  REQUIRE(r.outs.size() == 120);
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("lag N interpolates gaps shorter than N from both ends", "[engine][lag]") {
+  // Marker 0 on a curved path only: average velocity extrapolation drifts, interpolation not.
+  const CircleRun rt = run_circle(0, 3.0F, 60, 75);  // 15 frames hidden
+  const CircleRun lagged = run_circle(20, 3.0F, 60, 75);
+  for (int f = 60; f < 75; ++f) {
+    CHECK(rt.outs[static_cast<std::size_t>(f)].markers[0].state == MarkerState::kPredicted);
+    CHECK(lagged.outs[static_cast<std::size_t>(f)].markers[0].state == MarkerState::kInterpolated);
+  }
+  CHECK(rt.worst() > 2.0F);
+  // The extrapolation's error at the reappearance is removed; what is left is its curvature.
+  CHECK(lagged.worst() < 0.3F * rt.worst());
+  // No blend after an interpolated gap: the data is output directly.
+  CHECK(lagged.outs[75].markers[0].state == MarkerState::kMeasured);
 }
 
 TEST_CASE("lag N follows a fast curved path between the measured ends", "[engine][lag]") {
@@ -1012,39 +1033,11 @@ TEST_CASE("lag N follows a fast curved path between the measured ends", "[engine
   // worst, measured with the blend switched off); with that large an error at the reappearance
   // the Hermite curve between the measured ends takes over (5.8 mm: its end velocity is the
   // corrected prediction's last step, a chord of the arc).
-  Scene s = two_bodies();
-  core::engine::MarkerModel model = model_of(s, false, false);
-  auto pos = [&](int f) {
-    std::vector<Vec3f> p = s.positions(f);
-    const float t = static_cast<float>(f) * 0.005F;
-    p[0] = Vec3f(200.0F * std::cos(6.0F * t), 200.0F * std::sin(6.0F * t), 1000.0F);
-    return p;
-  };
-  float worst[2] = {0.0F, 0.0F};
-  for (int lag : {0, 25}) {
-    auto le = std::make_unique<core::engine::LaggedEngine>();
-    REQUIRE(le->configure(model, config200(), lag) == core::Status::kOk);
-    FrameBuilder fb(8);
-    std::vector<core::MarkerFrame> outs;
-    core::MarkerFrame out;
-    for (int f = 0; f < 120; ++f) {
-      fb.hidden[0] = f >= 60 && f < 80;
-      if (le->step(fb.build(pos(f), static_cast<std::uint64_t>(f + 1)), out)) {
-        outs.push_back(out);
-      }
-    }
-    while (le->flush(out)) {
-      outs.push_back(out);
-    }
-    REQUIRE(outs.size() == 120);
-    for (int f = 60; f < 80; ++f) {
-      const core::MarkerSample& smp = outs[static_cast<std::size_t>(f)].markers[0];
-      worst[lag == 0 ? 0 : 1] = std::max(worst[lag == 0 ? 0 : 1], (smp.pos_mm - pos(f)[0]).norm());
-    }
-  }
-  INFO("worst error lag 0 " << worst[0] << " mm, lag 25 " << worst[1] << " mm");
-  CHECK(worst[0] > 20.0F);
-  CHECK(worst[1] < 7.5F);
+  const CircleRun rt = run_circle(0, 6.0F, 60, 80);
+  const CircleRun lagged = run_circle(25, 6.0F, 60, 80);
+  INFO("worst error lag 0 " << rt.worst() << " mm, lag 25 " << lagged.worst() << " mm");
+  CHECK(rt.worst() > 20.0F);
+  CHECK(lagged.worst() < 7.5F);
 }
 
 namespace {
