@@ -274,8 +274,14 @@ TEST_CASE("gaplessd runs on loopback: frames in, markers, names and stats out, c
   bool got_stats = false;
   core::protocol::StatsMessage stats;
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while ((frames.size() < 100 || !got_names || !got_stats || stats.frames_processed < 100) &&
-         std::chrono::steady_clock::now() < until) {
+  // A stall of the (shared) machine may make the loop drop a backlog of input frames to stay
+  // on time (its policy, counted in frames_dropped_backlog): every frame is processed or
+  // counted as dropped.
+  const auto accounted = [&] {
+    return stats.frames_processed + stats.frames_dropped_backlog >= 100 &&
+           frames.size() >= stats.frames_processed;
+  };
+  while ((!got_names || !got_stats || !accounted()) && std::chrono::steady_clock::now() < until) {
     drain_notes();
     const auto b = rx.recv(200);
     core::protocol::Header h;
@@ -325,17 +331,22 @@ TEST_CASE("gaplessd runs on loopback: frames in, markers, names and stats out, c
   CHECK(log.str().find("cycles=") != std::string::npos);      // the stats thread's line
   CHECK(log.str().find(" late_mean=") != std::string::npos);  // lateness min/mean/p50 too
   CHECK(log.str().find(" late_p50<=") != std::string::npos);
-  REQUIRE(frames.size() == 100);
-  for (std::size_t i = 0; i < frames.size(); ++i) {
-    const core::MarkerFrame& m = frames[i];
-    CHECK(m.frame_number == i + 1);
-    REQUIRE(m.markers.size() == 2);
-    CHECK(m.markers[0].state == core::MarkerState::kMeasured);
-    CHECK(m.markers[0].pos_mm == core::Vec3f(static_cast<float>(i + 1), 1.0F, 1.5F));
-    CHECK(m.markers[1].pos_mm == core::Vec3f(static_cast<float>(i + 1), 2.0F, 1.5F));
-  }
   CHECK(got_names);
   REQUIRE(got_stats);
+  INFO("frames dropped from a backlog: " << stats.frames_dropped_backlog);
+  REQUIRE(frames.size() == stats.frames_processed);
+  CHECK(stats.frames_processed + stats.frames_dropped_backlog == 100);
+  CHECK(stats.frames_dropped_backlog <= 10);
+  std::uint64_t last = 0;
+  for (const core::MarkerFrame& m : frames) {
+    CHECK(m.frame_number > last);  // in order, none twice
+    last = m.frame_number;
+    const auto x = static_cast<float>(m.frame_number);
+    REQUIRE(m.markers.size() == 2);
+    CHECK(m.markers[0].state == core::MarkerState::kMeasured);
+    CHECK(m.markers[0].pos_mm == core::Vec3f(x, 1.0F, 1.5F));
+    CHECK(m.markers[1].pos_mm == core::Vec3f(x, 2.0F, 1.5F));
+  }
   CHECK(stats.frames_in == 100);
   CHECK(stats.source_frames_ok == 100);
   CHECK(stats.source_malformed == 0);
