@@ -86,6 +86,15 @@ std::string model_to_toml(const MarkerModel& m) {
       << "\nmean_mm = " << fmt(static_cast<double>(c.mean_mm))
       << "\nstd_mm = " << fmt(static_cast<double>(c.std_mm)) << "\n";
   }
+  for (const auto& c : m.chiralities) {
+    o << "\n[[chirality]]\n# sign of ((b - a) x (c - a)) . (d - a) / (|b - a| |c - a| |d - a|); "
+         "its magnitude was >= min_abs\n";
+    o << "a = " << quoted(model_marker_name(m, c.a))
+      << "\nb = " << quoted(model_marker_name(m, c.b))
+      << "\nc = " << quoted(model_marker_name(m, c.c))
+      << "\nd = " << quoted(model_marker_name(m, c.d)) << "\nsign = " << static_cast<int>(c.sign)
+      << "\nmin_abs = " << fmt(static_cast<double>(c.min_abs)) << "\n";
+  }
   return o.str();
 }
 
@@ -225,6 +234,32 @@ MarkerModel parse_model(const std::string& text, const std::string& name) {
              s == core::Status::kFull
                  ? "more than " + std::to_string(core::engine::kMaxConstraints) + " constraints"
                  : "constraint needs two different markers, mean_mm > 0, std_mm > 0");
+      }
+    }
+  }
+  if (const toml::array* cs = t["chirality"].as_array()) {
+    for (const auto& node : *cs) {
+      const toml::table* c = node.as_table();
+      if (c == nullptr) {
+        fail(name, &node, "[[chirality]] must be a table");
+      }
+      core::engine::Chirality q;
+      q.a = static_cast<MarkerIndex>(marker_ref(name, m, c->get("a"), "a"));
+      q.b = static_cast<MarkerIndex>(marker_ref(name, m, c->get("b"), "b"));
+      q.c = static_cast<MarkerIndex>(marker_ref(name, m, c->get("c"), "c"));
+      q.d = static_cast<MarkerIndex>(marker_ref(name, m, c->get("d"), "d"));
+      const double sign = get_number(name, c->get("sign"), "sign");
+      if (sign != 1.0 && sign != -1.0) {
+        fail(name, c->get("sign"), "field 'sign' must be 1 or -1");
+      }
+      q.sign = static_cast<std::int8_t>(sign);
+      q.min_abs = static_cast<float>(get_number(name, c->get("min_abs"), "min_abs"));
+      const core::Status s = m.add_chirality(q);
+      if (s != core::Status::kOk) {
+        fail(name, &node,
+             s == core::Status::kFull
+                 ? "more than " + std::to_string(core::engine::kMaxChiralities) + " chiralities"
+                 : "chirality needs four different markers and 0 < min_abs <= 1");
       }
     }
   }

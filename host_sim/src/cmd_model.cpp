@@ -38,8 +38,9 @@ void add_model_command(CLI::App& app, int& exit_code) {
       clustered += c.members.size();
     }
     std::printf(
-        "model: %zu markers, %zu clusters (%zu markers), %zu constraints, noise %.3f mm -> %s\n",
-        m.marker_count, m.clusters.size(), clustered, m.constraints.size(),
+        "model: %zu markers, %zu clusters (%zu markers), %zu constraints, %zu chiralities, noise "
+        "%.3f mm -> %s\n",
+        m.marker_count, m.clusters.size(), clustered, m.constraints.size(), m.chiralities.size(),
         static_cast<double>(m.noise_mm), a->out.c_str());
     exit_code = 0;
   });

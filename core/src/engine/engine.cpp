@@ -1,5 +1,7 @@
 #include "core/engine/engine.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -53,6 +55,9 @@ constexpr std::size_t kMaxSwapChecks = 8;
 // over fault seeds 1-8 and 9-16 (docs/ENGINE.md): 2 -> 4 raised the tennis means from 96.0 /
 // 98.8 % to 99.1 / 99.4 % and the others by up to 0.04 points; 6 and no bound were worse.
 constexpr float kCandidatePredGates = 4.0F;
+// A chirality sees the mirror image (or the right one) beyond this share of its learned
+// minimum magnitude: noise and skin motion of a few millimetres stay inside.
+constexpr float kChiralityMargin = 0.5F;
 // Constraint tolerance below which a constraint counts for the mean-residual test (mm).
 constexpr float kTightTolMm = 20.0F;
 // Growth of a neighbour fit's expected error with the time the marker has been hidden (mm/s),
@@ -292,6 +297,7 @@ void Engine::step(const PointFrame& in, MarkerFrame& out) noexcept {
   }
   associate(rows_.data(), nrows, true);
   repair_swaps();
+  repair_mirrors();
   check_consistency();
   handle_leftovers();
   // Hidden markers whose prediction came before pass 2 may now have better sources (members
@@ -1027,6 +1033,62 @@ void Engine::repair_swaps() noexcept {
       }
       exchange_points(a, b);
       break;
+    }
+  }
+}
+
+float Engine::chirality_of(const Chirality& q) const noexcept {
+  // Normalised signed volume times the learned sign: min_abs or more (in all but 1 % of the
+  // trial's frames) when the four points are labeled as in the trial, <= -min_abs when a and b
+  // are exchanged; 0 when one of the four is not measured.
+  const std::array<int, 4> p{tracks_[q.a].point, tracks_[q.b].point, tracks_[q.c].point,
+                             tracks_[q.d].point};
+  if (p[0] < 0 || p[1] < 0 || p[2] < 0 || p[3] < 0) {
+    return 0.0F;
+  }
+  const Vec3f& a = pts_[static_cast<std::size_t>(p[0])];
+  const Vec3f u = pts_[static_cast<std::size_t>(p[1])] - a;
+  const Vec3f v = pts_[static_cast<std::size_t>(p[2])] - a;
+  const Vec3f w = pts_[static_cast<std::size_t>(p[3])] - a;
+  const float len = u.norm() * v.norm() * w.norm();
+  return len > 0.0F ? static_cast<float>(q.sign) * u.cross(v).dot(w) / len : 0.0F;
+}
+
+void Engine::repair_mirrors() noexcept {
+  // (d) Handedness: a pair that distances alone cannot tell apart (a wrist bar with the hand
+  // marker hidden) is exchanged when more of its chiralities see the mirror image than the
+  // right one, and the exchange breaks no distance constraint of the two and fits them no
+  // worse (a reference marker on a ghost flips a weak chirality while the distances still
+  // fit the labeling as it is).
+  const auto& qs = model_.chiralities;
+  for (const Chirality& q : qs) {
+    if (chirality_of(q) > -kChiralityMargin * q.min_abs) {
+      continue;
+    }
+    int mirror = 0;
+    int right = 0;
+    for (const Chirality& o : qs) {
+      const bool same = o.a == q.a && o.b == q.b;
+      if (!same && !(o.a == q.b && o.b == q.a)) {
+        continue;
+      }
+      const float x = same ? chirality_of(o) : -chirality_of(o);
+      mirror += x < -kChiralityMargin * o.min_abs ? 1 : 0;
+      right += x > kChiralityMargin * o.min_abs ? 1 : 0;
+    }
+    if (mirror <= right) {
+      continue;
+    }
+    const std::size_t a = q.a;
+    const std::size_t b = q.b;
+    const Vec3f pa = pts_[static_cast<std::size_t>(tracks_[a].point)];
+    const Vec3f pb = pts_[static_cast<std::size_t>(tracks_[b].point)];
+    int broken = 0;
+    const float swapped =
+        pair_misfit(a, pb, b, nullptr, &broken) + pair_misfit(b, pa, a, nullptr, &broken);
+    const float now = pair_misfit(a, pa, b) + pair_misfit(b, pb, a);
+    if (broken == 0 && swapped <= now) {
+      exchange_points(a, b);
     }
   }
 }

@@ -1,5 +1,6 @@
 #include "core/engine/marker_model.hpp"
 
+#include <array>
 #include <cmath>
 #include <cstring>
 
@@ -61,6 +62,32 @@ Status MarkerModel::add_constraint(MarkerIndex a, MarkerIndex b, float mean_mm,
   return constraints.push_back(c);
 }
 
+namespace {
+
+bool chirality_ok(const Chirality& c, std::size_t marker_count) noexcept {
+  const std::array<MarkerIndex, 4> q{c.a, c.b, c.c, c.d};
+  for (std::size_t i = 0; i < 4; ++i) {
+    if (q[i] >= marker_count) {
+      return false;
+    }
+    for (std::size_t j = i + 1; j < 4; ++j) {
+      if (q[i] == q[j]) {
+        return false;
+      }
+    }
+  }
+  return c.min_abs > 0.0F && c.min_abs <= 1.0F && (c.sign == 1 || c.sign == -1);
+}
+
+}  // namespace
+
+Status MarkerModel::add_chirality(const Chirality& c) noexcept {
+  if (!chirality_ok(c, marker_count)) {
+    return Status::kInvalidArgument;
+  }
+  return chiralities.push_back(c);
+}
+
 Status MarkerModel::validate() const noexcept {
   if (marker_count == 0 || marker_count > kMaxMarkers || !(noise_mm > 0.0F) ||
       !std::isfinite(noise_mm)) {
@@ -82,6 +109,11 @@ Status MarkerModel::validate() const noexcept {
   for (const DistanceConstraint& c : constraints) {
     if (c.a >= marker_count || c.b >= marker_count || c.a == c.b || !(c.mean_mm > 0.0F) ||
         !(c.std_mm > 0.0F)) {
+      return Status::kInvalidArgument;
+    }
+  }
+  for (const Chirality& c : chiralities) {
+    if (!chirality_ok(c, marker_count)) {
       return Status::kInvalidArgument;
     }
   }

@@ -1,9 +1,12 @@
 #include "host_sim/engine/model_io.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "core/dsp/distance_constraints.hpp"
 #include "core/dsp/rigid_fit.hpp"
@@ -63,6 +66,113 @@ MarkerModel names_only_model(const Recording& r, float noise_mm) {
   m.rate_hz = static_cast<float>(r.rate_hz);
   return m;
 }
+
+namespace {
+
+// Normalised signed volume of four points (see core::engine::Chirality); NaN when degenerate.
+double signed_volume(const core::Vec3f& a, const core::Vec3f& b, const core::Vec3f& c,
+                     const core::Vec3f& d) {
+  const Eigen::Vector3d u = (b - a).cast<double>();
+  const Eigen::Vector3d v = (c - a).cast<double>();
+  const Eigen::Vector3d w = (d - a).cast<double>();
+  const double len = u.norm() * v.norm() * w.norm();
+  return len > 0.0 ? u.cross(v).dot(w) / len : std::nan("");
+}
+
+void learn_chiralities(const Recording& r, const std::vector<std::size_t>& cols, std::size_t f0,
+                       std::size_t f1, const LearnOptions& o, MarkerModel& m) {
+  const std::size_t n = cols.size();
+  std::vector<std::vector<std::size_t>> nb(n);
+  for (const core::engine::DistanceConstraint& c : m.constraints) {
+    nb[c.a].push_back(c.b);
+    nb[c.b].push_back(c.a);
+  }
+  const std::size_t step = std::max<std::size_t>(1, (f1 - f0) / 2000);
+  std::vector<double> xs;
+  for (const core::engine::DistanceConstraint& pc : m.constraints) {
+    if (static_cast<double>(pc.mean_mm) > o.chirality_max_pair_mm) {
+      continue;
+    }
+    const int ca = m.cluster_of(pc.a);
+    if (ca >= 0 && ca == m.cluster_of(pc.b)) {
+      continue;  // a rigid cluster's fit already rejects its mirror image
+    }
+    std::vector<std::size_t> cand;
+    for (std::size_t k : nb[pc.a]) {
+      cand.push_back(k);
+    }
+    for (std::size_t k : nb[pc.b]) {
+      cand.push_back(k);
+    }
+    std::sort(cand.begin(), cand.end());
+    cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+    cand.erase(std::remove_if(cand.begin(), cand.end(),
+                              [&](std::size_t k) { return k == pc.a || k == pc.b; }),
+               cand.end());
+    struct Found {
+      double q1;
+      core::engine::Chirality c;
+    };
+    std::vector<Found> found;
+    for (std::size_t i = 0; i < cand.size(); ++i) {
+      for (std::size_t j = i + 1; j < cand.size(); ++j) {
+        const std::array<std::size_t, 4> q{pc.a, pc.b, cand[i], cand[j]};
+        xs.clear();
+        for (std::size_t f = f0; f < f1; f += step) {
+          bool all = true;
+          for (std::size_t k : q) {
+            all = all && r.has(f, cols[k]);
+          }
+          if (!all) {
+            continue;
+          }
+          const double x = signed_volume(r.pos(f, cols[q[0]]), r.pos(f, cols[q[1]]),
+                                         r.pos(f, cols[q[2]]), r.pos(f, cols[q[3]]));
+          if (std::isfinite(x)) {
+            xs.push_back(x);
+          }
+        }
+        if (xs.size() < 20 || static_cast<double>(xs.size()) <
+                                  o.min_covisible_share * static_cast<double>((f1 - f0) / step)) {
+          continue;
+        }
+        const auto pos = static_cast<double>(
+            std::count_if(xs.begin(), xs.end(), [](double x) { return x > 0.0; }));
+        const double share_pos = pos / static_cast<double>(xs.size());
+        const int sign = share_pos >= 0.5 ? 1 : -1;
+        if (std::max(share_pos, 1.0 - share_pos) < o.chirality_share) {
+          continue;
+        }
+        for (double& x : xs) {
+          x *= sign;
+        }
+        const std::size_t k1 = xs.size() / 100;
+        std::nth_element(xs.begin(), xs.begin() + static_cast<std::ptrdiff_t>(k1), xs.end());
+        const double q1 = xs[k1];
+        if (q1 < o.chirality_min_abs) {
+          continue;
+        }
+        core::engine::Chirality c;
+        c.a = pc.a;
+        c.b = pc.b;
+        c.c = static_cast<MarkerIndex>(cand[i]);
+        c.d = static_cast<MarkerIndex>(cand[j]);
+        c.min_abs = static_cast<float>(std::min(q1, 1.0));
+        c.sign = static_cast<std::int8_t>(sign);
+        found.push_back({q1, c});
+      }
+    }
+    std::sort(found.begin(), found.end(),
+              [](const Found& x, const Found& y) { return x.q1 > y.q1; });
+    for (std::size_t k = 0; k < found.size() && k < o.chiralities_per_pair; ++k) {
+      if (m.add_chirality(found[k].c) != core::Status::kOk) {
+        return;  // capacity
+      }
+    }
+  }
+}
+
+}  // namespace
 
 MarkerModel learn_model(const Recording& r, const LearnOptions& o) {
   std::vector<std::size_t> cols;
@@ -284,6 +394,7 @@ MarkerModel learn_model(const Recording& r, const LearnOptions& o) {
       }
     }
   }
+  learn_chiralities(r, cols, f0, f1, o, m);
   if (m.validate() != core::Status::kOk) {
     throw Error("model: learned model is inconsistent (internal error)");
   }

@@ -539,6 +539,97 @@ TEST_CASE("identification from scratch spread over frames labels the points it f
   }
 }
 
+namespace {
+
+// A bar A-B (90 mm) and two references C, D on its bisecting plane: every distance is the same
+// with A and B exchanged; only the handedness of the four tells them apart.
+std::vector<Vec3f> bar_scene(int f) {
+  const Vec3f o(500.0F + 0.5F * static_cast<float>(f), 400.0F, 1000.0F);
+  return {o + Vec3f(-45.0F, 0.0F, 0.0F), o + Vec3f(45.0F, 0.0F, 0.0F),
+          o + Vec3f(0.0F, 100.0F, 0.0F), o + Vec3f(0.0F, 30.0F, 80.0F)};
+}
+
+core::engine::MarkerModel bar_model(bool chirality) {
+  core::engine::MarkerModel m;
+  for (const char* n : {"A", "B", "C", "D"}) {
+    REQUIRE(m.add_marker(n) == core::Status::kOk);
+  }
+  m.noise_mm = 0.5F;
+  const std::vector<Vec3f> p = bar_scene(0);
+  for (MarkerIndex a = 0; a < 4; ++a) {
+    for (MarkerIndex b = a + 1; b < 4; ++b) {
+      REQUIRE(m.add_constraint(a, b, (p[a] - p[b]).norm(), 0.5F) == core::Status::kOk);
+    }
+  }
+  if (chirality) {
+    // ((B - A) x (C - A)) . (D - A) / lengths = +0.72 for bar_scene.
+    REQUIRE(m.add_chirality(core::engine::Chirality{0, 1, 2, 3, 0.5F, 1}) == core::Status::kOk);
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("model validation rejects a bad chirality", "[engine][model]") {
+  core::engine::MarkerModel m = bar_model(false);
+  core::engine::Chirality q{0, 1, 2, 3, 0.5F, 1};
+  CHECK(m.add_chirality(q) == core::Status::kOk);
+  q.d = 1;  // twice
+  CHECK(m.add_chirality(q) == core::Status::kInvalidArgument);
+  q.d = 4;  // no such marker
+  CHECK(m.add_chirality(q) == core::Status::kInvalidArgument);
+  q.d = 3;
+  q.min_abs = 0.0F;
+  CHECK(m.add_chirality(q) == core::Status::kInvalidArgument);
+  q.min_abs = 1.5F;
+  CHECK(m.add_chirality(q) == core::Status::kInvalidArgument);
+  q.min_abs = 0.5F;
+  q.sign = 0;
+  CHECK(m.add_chirality(q) == core::Status::kInvalidArgument);
+  CHECK(m.validate() == core::Status::kOk);
+  m.chiralities[0].sign = 2;  // as a hand-edited file could hold it
+  CHECK(m.validate() == core::Status::kInvalidArgument);
+}
+
+TEST_CASE("a pair that the distances cannot tell apart is told apart by its handedness",
+          "[engine][swap]") {
+  // Every distance fits A and B either way round. At start-up the search from scratch takes
+  // the mirror image here, and without the chirality the engine keeps it (the test checks
+  // that it does). With the chirality in the model the mirror is exchanged in the first frame
+  // (one relabel), and A and B stay right when they are hidden for 5 frames and come back with
+  // each other's source id (a capture system's swap).
+  for (const bool chirality : {false, true}) {
+    INFO("chirality " << chirality);
+    Run r;
+    REQUIRE(r.engine->configure(bar_model(chirality), config200()) == core::Status::kOk);
+    FrameBuilder fb(4);
+    unsigned relabels = 0;
+    int mirrored = 0;
+    for (int f = 0; f < 40; ++f) {
+      fb.hidden[0] = fb.hidden[1] = f >= 10 && f < 15;
+      if (f == 15) {
+        std::swap(fb.ids[0], fb.ids[1]);
+      }
+      r.step(fb, bar_scene(f));
+      relabels += r.out.counters.relabels;
+      INFO("frame " << f);
+      CHECK(r.correct(2));
+      CHECK(r.correct(3));
+      if (f < 10 || f >= 15) {
+        CHECK(r.correct(0) == r.correct(1));
+        mirrored += r.correct(0) ? 0 : 1;
+      }
+    }
+    if (chirality) {
+      CHECK(mirrored == 0);
+      CHECK(relabels >= 1U);
+    } else {
+      CHECK(mirrored > 0);
+      CHECK(relabels == 0U);
+    }
+  }
+}
+
 TEST_CASE("scratch identifier rejects the mirror image of a rigid cluster", "[engine][scratch]") {
   Scene s;
   s.marker_count = 5;

@@ -2,7 +2,10 @@
 // its error messages, fault profiles, and a whole `gapless sim` run on the synthetic arm with
 // the default faults (thresholds are what the engine measurably reaches there).
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <string>
+
+#include <Eigen/Geometry>
 
 #include "host_sim/engine/model_io.hpp"
 #include "host_sim/engine/sim.hpp"
@@ -68,6 +71,87 @@ TEST_CASE("model TOML round trip and errors", "[host][model]") {
   }
   CHECK_THROWS_AS(engine::model_from_toml("format = \"x\"\n", "x.toml"), Error);
   CHECK_THROWS_AS(engine::model_from_toml("not toml [[[", "y.toml"), Error);
+}
+
+namespace {
+
+// A bar A-B (90 mm, turning slowly), C and D moving against it with a fixed handedness of
+// (A, B, C, D), E crossing the plane of A, B and C back and forth (its handedness flips).
+Recording bar_recording() {
+  Recording r;
+  r.rate_hz = 100.0;
+  r.names = {"A", "B", "C", "D", "E"};
+  r.resize(400, 5);
+  for (std::size_t f = 0; f < r.frame_count(); ++f) {
+    const double t = static_cast<double>(f) / r.rate_hz;
+    const Eigen::Matrix3f rot =
+        Eigen::AngleAxisf(static_cast<float>(0.3 * t), Eigen::Vector3f::UnitZ()).toRotationMatrix();
+    const Eigen::Vector3f o(500.0F, 400.0F, 1000.0F);
+    const auto put = [&](std::size_t m, double x, double y, double z) {
+      r.set(f, m,
+            o + rot * Eigen::Vector3f(static_cast<float>(x), static_cast<float>(y),
+                                      static_cast<float>(z)),
+            SampleState::kMeasured);
+    };
+    put(0, 45.0, 0.0, 0.0);
+    put(1, -45.0, 0.0, 0.0);
+    put(2, 0.0, 100.0 + 15.0 * std::sin(2.0 * t), 0.0);
+    put(3, 0.0, 30.0, 80.0 + 20.0 * std::sin(1.3 * t));
+    put(4, 0.0, 60.0, 40.0 * std::sin(3.0 * t));
+  }
+  return r;
+}
+
+bool has_chirality(const core::engine::MarkerModel& m, const char* a, const char* b, const char* c,
+                   const char* d) {
+  const auto is = [&](std::size_t i, const char* n) { return engine::marker_name(m, i) == n; };
+  for (const auto& q : m.chiralities) {
+    const bool ab = (is(q.a, a) && is(q.b, b)) || (is(q.a, b) && is(q.b, a));
+    const bool cd = (is(q.c, c) && is(q.d, d)) || (is(q.c, d) && is(q.d, c));
+    if (ab && cd) {
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+TEST_CASE("model learning keeps the handedness of a bar and its neighbours", "[host][model]") {
+  const core::engine::MarkerModel m = engine::learn_model(bar_recording());
+  CHECK(m.clusters.empty());
+  CHECK(has_chirality(m, "A", "B", "C", "D"));
+  CHECK_FALSE(has_chirality(m, "A", "B", "C", "E"));  // E crosses the plane
+  for (const auto& q : m.chiralities) {
+    CHECK(q.min_abs >= 0.02F);
+  }
+  // The file keeps them; a bad entry names file, line and field.
+  const std::string text = engine::model_to_toml(m);
+  const core::engine::MarkerModel back = engine::model_from_toml(text, "bar.toml");
+  REQUIRE(back.chiralities.size() == m.chiralities.size());
+  CHECK(back.chiralities[0].sign == m.chiralities[0].sign);
+  CHECK(back.chiralities[0].min_abs == Approx(m.chiralities[0].min_abs).margin(1e-4));
+  CHECK(engine::model_to_toml(back) == text);
+  const std::string head =
+      "format = \"gapless-model\"\nversion = 1\nnoise_mm = 1.0\nmarkers = [\"A\", \"B\", \"C\", "
+      "\"D\"]\n[[chirality]]\na = \"A\"\nb = \"B\"\nc = \"C\"\n";
+  const auto error_of = [](const std::string& t) {
+    try {
+      (void)engine::model_from_toml(t, "c.toml");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  CHECK(error_of(head + "d = \"D\"\nsign = 1\nmin_abs = 0.1\n") == "no error");
+  CHECK(error_of(head + "d = \"Q\"\nsign = 1\nmin_abs = 0.1\n").find("c.toml:9:") == 0);
+  CHECK(error_of(head + "d = \"D\"\nsign = 0\nmin_abs = 0.1\n").find("'sign' must be 1 or -1") !=
+        std::string::npos);
+  CHECK(error_of(head + "d = \"A\"\nsign = 1\nmin_abs = 0.1\n").find("four different markers") !=
+        std::string::npos);
+  CHECK(error_of(head + "d = \"D\"\nsign = 1\nmin_abs = 2\n").find("0 < min_abs <= 1") !=
+        std::string::npos);
+  CHECK(error_of(head + "d = \"D\"\nsign = 1\n").find("min_abs") != std::string::npos);
 }
 
 TEST_CASE("fault profiles: defaults, overrides, unknown keys", "[host][sim]") {

@@ -289,6 +289,8 @@ class Engine {
   bool neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
   void repair_swaps() noexcept;
   void exchange_points(std::size_t a, std::size_t b) noexcept;
+  void repair_mirrors() noexcept;
+  [[nodiscard]] float chirality_of(const Chirality& q) const noexcept;
   float pair_misfit(std::size_t m, const Vec3f& pos, std::size_t skip, int* checked = nullptr,
                     int* broken = nullptr) const noexcept;
   /// recent: a constraint also holds when the distance is within tolerance of the one at the

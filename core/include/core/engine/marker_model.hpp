@@ -47,11 +47,28 @@ struct DistanceConstraint {
   float std_mm = 0.0F;
 };
 
+/// Handedness of four markers: the signed volume (b - a) x (c - a) . (d - a), divided by the
+/// three lengths (a number in [-1, 1]), kept its sign in the trial learned from, at least
+/// `min_abs` in magnitude. Exchanging a and b flips the sign: a pair that distances alone cannot
+/// tell apart (two markers of a wrist bar) is told apart by its mirror image.
+struct Chirality {
+  MarkerIndex a = 0;
+  MarkerIndex b = 0;
+  MarkerIndex c = 0;
+  MarkerIndex d = 0;
+  float min_abs = 0.0F;  // > 0
+  std::int8_t sign = 1;  // +1 or -1
+};
+
+/// Chirality entries per model.
+inline constexpr std::size_t kMaxChiralities = 256;
+
 struct MarkerModel {
   std::size_t marker_count = 0;
   std::array<MarkerName, kMaxMarkers> names{};
   FixedVector<Cluster, kMaxClusters> clusters;
   FixedVector<DistanceConstraint, kMaxConstraints> constraints;
+  FixedVector<Chirality, kMaxChiralities> chiralities;
   /// Measurement noise, 1 sigma per coordinate (mm).
   float noise_mm = 1.0F;
   /// Frame rate of the trial the model was learned from (informative; 0 = unknown).
@@ -69,6 +86,8 @@ struct MarkerModel {
   /// Appends a constraint between two distinct markers, mean > 0, std > 0.
   [[nodiscard]] Status add_constraint(MarkerIndex a, MarkerIndex b, float mean_mm,
                                       float std_mm) noexcept;
+  /// Appends a chirality of four distinct markers, 0 < min_abs <= 1, sign +1 or -1.
+  [[nodiscard]] Status add_chirality(const Chirality& c) noexcept;
   /// Everything in range and consistent (used after a hand-edited file was loaded).
   [[nodiscard]] Status validate() const noexcept;
   /// Index of a marker by exact name; -1 when absent.

@@ -32,6 +32,14 @@ struct LearnOptions {
   double constraint_std_max_mm = 25.0;
   /// Pairs seen together in fewer than this share of the frames are ignored.
   double min_covisible_share = 0.5;
+  /// Chiralities: for each constrained pair closer than this (mean), the quadruples with two
+  /// of the pair's constraint neighbours whose normalised signed volume kept its sign in at
+  /// least `chirality_share` of the frames, the `chiralities_per_pair` with the largest 1st
+  /// percentile of its magnitude (at least `chirality_min_abs`). 0 pairs = none.
+  double chirality_max_pair_mm = 150.0;
+  double chirality_share = 0.995;
+  double chirality_min_abs = 0.02;
+  std::size_t chiralities_per_pair = 4;
 };
 
 /// Learns a model from the labeled markers of `r` (unlabeled "*N" columns are skipped, at most
