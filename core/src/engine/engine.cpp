@@ -1037,21 +1037,56 @@ void Engine::repair_swaps() noexcept {
   }
 }
 
-float Engine::chirality_of(const Chirality& q) const noexcept {
-  // Normalised signed volume times the learned sign: min_abs or more (in all but 1 % of the
-  // trial's frames) when the four points are labeled as in the trial, <= -min_abs when a and b
-  // are exchanged; 0 when one of the four is not measured.
-  const std::array<int, 4> p{tracks_[q.a].point, tracks_[q.b].point, tracks_[q.c].point,
-                             tracks_[q.d].point};
-  if (p[0] < 0 || p[1] < 0 || p[2] < 0 || p[3] < 0) {
+namespace {
+
+// Normalised signed volume times the learned sign: min_abs or more (in all but 1 % of the
+// trial's frames) when the four points are labeled as in the trial, <= -min_abs when a and b
+// are exchanged; 0 when one of the four has no position (`pos` returns nullptr).
+template <typename Pos>
+float chirality_value(const Chirality& q, const Pos& pos) noexcept {
+  const Vec3f* a = pos(q.a);
+  const Vec3f* b = pos(q.b);
+  const Vec3f* c = pos(q.c);
+  const Vec3f* d = pos(q.d);
+  if (a == nullptr || b == nullptr || c == nullptr || d == nullptr) {
     return 0.0F;
   }
-  const Vec3f& a = pts_[static_cast<std::size_t>(p[0])];
-  const Vec3f u = pts_[static_cast<std::size_t>(p[1])] - a;
-  const Vec3f v = pts_[static_cast<std::size_t>(p[2])] - a;
-  const Vec3f w = pts_[static_cast<std::size_t>(p[3])] - a;
+  const Vec3f u = *b - *a;
+  const Vec3f v = *c - *a;
+  const Vec3f w = *d - *a;
   const float len = u.norm() * v.norm() * w.norm();
   return len > 0.0F ? static_cast<float>(q.sign) * u.cross(v).dot(w) / len : 0.0F;
+}
+
+// Chiralities of the pair (a, b) that see the mirror image (a and b exchanged) minus those
+// that see the right one, beyond kChiralityMargin x min_abs.
+template <typename Pos>
+int mirror_balance(const FixedVector<Chirality, kMaxChiralities>& qs, std::size_t a, std::size_t b,
+                   const Pos& pos) noexcept {
+  int balance = 0;
+  for (const Chirality& o : qs) {
+    const bool same = o.a == a && o.b == b;
+    if (!same && !(o.a == b && o.b == a)) {
+      continue;
+    }
+    const float x = same ? chirality_value(o, pos) : -chirality_value(o, pos);
+    balance += x < -kChiralityMargin * o.min_abs ? 1 : 0;
+    balance -= x > kChiralityMargin * o.min_abs ? 1 : 0;
+  }
+  return balance;
+}
+
+}  // namespace
+
+int Engine::mirror_balance(const MarkerFrame& frame, std::size_t a, std::size_t b) const noexcept {
+  return engine::mirror_balance(model_.chiralities, a, b, [&frame](std::size_t m) -> const Vec3f* {
+    if (m >= frame.markers.size()) {
+      return nullptr;
+    }
+    const MarkerSample& s = frame.markers[m];
+    return s.state == MarkerState::kMeasured || s.state == MarkerState::kBlended ? &s.pos_mm
+                                                                                 : nullptr;
+  });
 }
 
 void Engine::repair_mirrors() noexcept {
@@ -1060,29 +1095,19 @@ void Engine::repair_mirrors() noexcept {
   // right one, and the exchange breaks no distance constraint of the two and fits them no
   // worse (a reference marker on a ghost flips a weak chirality while the distances still
   // fit the labeling as it is).
-  const auto& qs = model_.chiralities;
-  for (const Chirality& q : qs) {
-    if (chirality_of(q) > -kChiralityMargin * q.min_abs) {
-      continue;
-    }
-    int mirror = 0;
-    int right = 0;
-    for (const Chirality& o : qs) {
-      const bool same = o.a == q.a && o.b == q.b;
-      if (!same && !(o.a == q.b && o.b == q.a)) {
-        continue;
-      }
-      const float x = same ? chirality_of(o) : -chirality_of(o);
-      mirror += x < -kChiralityMargin * o.min_abs ? 1 : 0;
-      right += x > kChiralityMargin * o.min_abs ? 1 : 0;
-    }
-    if (mirror <= right) {
+  const auto pos = [this](std::size_t m) -> const Vec3f* {
+    const int p = tracks_[m].point;
+    return p >= 0 ? &pts_[static_cast<std::size_t>(p)] : nullptr;
+  };
+  for (const Chirality& q : model_.chiralities) {
+    if (chirality_value(q, pos) > -kChiralityMargin * q.min_abs ||
+        engine::mirror_balance(model_.chiralities, q.a, q.b, pos) <= 0) {
       continue;
     }
     const std::size_t a = q.a;
     const std::size_t b = q.b;
-    const Vec3f pa = pts_[static_cast<std::size_t>(tracks_[a].point)];
-    const Vec3f pb = pts_[static_cast<std::size_t>(tracks_[b].point)];
+    const Vec3f pa = *pos(a);
+    const Vec3f pb = *pos(b);
     int broken = 0;
     const float swapped =
         pair_misfit(a, pb, b, nullptr, &broken) + pair_misfit(b, pa, a, nullptr, &broken);

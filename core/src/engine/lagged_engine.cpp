@@ -142,7 +142,9 @@ void LaggedEngine::apply_exchange(std::size_t a, std::size_t b) noexcept {
         engine_.constraint_misfit(f, a, pa, ia, ib) + engine_.constraint_misfit(f, b, pb, ia, ib);
     const float swapped =
         engine_.constraint_misfit(f, a, pb, ia, ib) + engine_.constraint_misfit(f, b, pa, ia, ib);
-    if (!(swapped < now)) {
+    // Or, as for the engine's mirror repair, the pair's chiralities see the mirror image there
+    // and the distances fit the exchange no worse.
+    if (!(swapped < now) && !(swapped <= now && engine_.mirror_balance(f, a, b) > 0)) {
       break;
     }
     std::swap(f.markers[a], f.markers[b]);

@@ -1308,6 +1308,34 @@ TEST_CASE("lag N carries a relabel back to where the swap began", "[engine][lag]
   CHECK(lagged.corrected >= static_cast<std::uint64_t>(rt_wrong));
 }
 
+TEST_CASE("lag N carries a mirror repair back to where the mirror began",
+          "[engine][lag][lookback]") {
+  // The search from scratch labels the bar's mirror image (see the handedness test above);
+  // while C stands 12 mm off its distances (frames 0-4) the exchange would break a constraint
+  // and waits. From frame 5 it is exchanged; the distances fit both ways equally, so only the
+  // chiralities tell the lag how far back the mirror goes: to the first frame. (Real time
+  // exchanges it at frame 6: C's track settles first.)
+  const core::engine::MarkerModel model = bar_model(true);
+  FrameBuilder fb(4);
+  auto make = [&](int f, std::vector<int>* truth) {
+    std::vector<Vec3f> p = bar_scene(f);
+    if (f < 5) {
+      p[2].y() += 12.0F;
+    }
+    return fb.build(p, static_cast<std::uint64_t>(f + 1), truth);
+  };
+  const LagScore rt = run_lagged(model, config200(), 0, 30, {0, 1}, make);
+  const LagScore lagged = run_lagged(model, config200(), 10, 30, {0, 1}, make);
+  for (int f = 0; f < 30; ++f) {
+    INFO("frame " << f);
+    if (f < 5 || f >= 10) {
+      CHECK(rt.correct[static_cast<std::size_t>(f)] == (f < 5 ? 0 : 2));
+    }
+    CHECK(lagged.correct[static_cast<std::size_t>(f)] == 2);
+  }
+  CHECK(lagged.corrected >= 10);  // at least 5 frames x 2 markers
+}
+
 TEST_CASE("configure rejects bad configurations", "[engine]") {
   Scene s = two_bodies();
   core::engine::MarkerModel model = model_of(s, true, true);

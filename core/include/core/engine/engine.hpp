@@ -211,6 +211,10 @@ class Engine {
   /// distance constraints of ((d - mean) / tolerance)^2, tolerance as in the step's own checks.
   [[nodiscard]] float constraint_misfit(const MarkerFrame& frame, std::size_t m, const Vec3f& pos,
                                         int skip_a, int skip_b) const noexcept;
+  /// For a held output frame (the lag's look-back): how many more of the model's chiralities
+  /// of the pair (a, b) see a and b exchanged than see them right (measured samples only).
+  [[nodiscard]] int mirror_balance(const MarkerFrame& frame, std::size_t a,
+                                   std::size_t b) const noexcept;
   /// Totals since reset.
   [[nodiscard]] std::uint64_t frames() const noexcept { return frames_; }
   [[nodiscard]] std::uint64_t scratch_runs() const noexcept { return scratch_runs_; }
@@ -290,7 +294,6 @@ class Engine {
   void repair_swaps() noexcept;
   void exchange_points(std::size_t a, std::size_t b) noexcept;
   void repair_mirrors() noexcept;
-  [[nodiscard]] float chirality_of(const Chirality& q) const noexcept;
   float pair_misfit(std::size_t m, const Vec3f& pos, std::size_t skip, int* checked = nullptr,
                     int* broken = nullptr) const noexcept;
   /// recent: a constraint also holds when the distance is within tolerance of the one at the
