@@ -7,6 +7,7 @@
 #include <initializer_list>
 #include <sstream>
 #include <string_view>
+#include "firmware/loop.hpp"
 #include "firmware/toml.hpp"
 
 #include "hal/linux/ipv4.hpp"
@@ -352,8 +353,8 @@ void read_root(Checker& c, const toml::table& root, DaemonConfig& cfg) {
   cfg.lag_frames = static_cast<std::uint32_t>(c.integer(root, "", "lag_frames", 0, 50, 0));
   cfg.scratch_step_work = static_cast<std::uint32_t>(
       c.integer(root, "", "scratch_step_work", 0, 1'000'000'000, DaemonConfig{}.scratch_step_work));
-  cfg.max_frames_per_cycle =
-      static_cast<std::uint32_t>(c.integer(root, "", "max_frames_per_cycle", 1, 64, 4));
+  cfg.max_frames_per_cycle = static_cast<std::uint32_t>(
+      c.integer(root, "", "max_frames_per_cycle", 1, firmware::kMaxFramesPerCycle, 4));
   cfg.input_timeout_ms =
       static_cast<std::uint32_t>(c.integer(root, "", "input_timeout_ms", 1, 60'000, 250));
   cfg.stats_interval_s = c.number(root, "", "stats_interval_s", 0.1, 3600.0, 5.0);

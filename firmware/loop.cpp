@@ -1,5 +1,7 @@
 #include "firmware/loop.hpp"
 
+#include <algorithm>
+
 namespace firmware {
 
 Loop::Loop(hal::Clock& clock, hal::FrameSource& source, hal::FrameSink& sink,
@@ -37,7 +39,12 @@ void Loop::cycle(std::uint64_t scheduled_us) noexcept {
   ++stats_.cycles;
 
   processed_this_cycle_ = false;
-  std::uint32_t taken = 0;
+  // Drain the source; of a backlog beyond the bound the newest frames are kept (the output
+  // stays current), the older ones are dropped and counted.
+  const std::uint32_t cap =
+      std::clamp<std::uint32_t>(config_.max_frames_per_cycle, 1U, kMaxFramesPerCycle);
+  std::uint32_t oldest = 0;
+  std::uint32_t pending = 0;
   while (source_.poll(in_) == core::Status::kOk) {
     ++stats_.frames_in;
     last_input_us_ = start;
@@ -53,14 +60,16 @@ void Loop::cycle(std::uint64_t scheduled_us) noexcept {
     }
     have_frame_ = true;
     last_frame_number_ = in_.frame_number;
-    if (taken == config_.max_frames_per_cycle) {
-      // Backlog beyond the bound: this frame is dropped, and the newest frames are kept by
-      // continuing to drain; the count tells how many were not processed.
+    if (pending == cap) {
+      oldest = (oldest + 1) % cap;
+      --pending;
       ++stats_.frames_dropped_backlog;
-      continue;
     }
-    ++taken;
-    const bool produced = processor_.process(in_, out_);
+    pending_[(oldest + pending) % cap] = in_;
+    ++pending;
+  }
+  for (std::uint32_t k = 0; k < pending; ++k) {
+    const bool produced = processor_.process(pending_[(oldest + k) % cap], out_);
     ++stats_.frames_processed;
     processed_this_cycle_ = true;
     if (!produced) {

@@ -84,9 +84,14 @@ TEST_CASE("loop processes 0, 1 or several frames per tick, bounded, counting the
   CHECK(s.frames_processed == 8);
   CHECK(s.frames_dropped_backlog == 2);
   CHECK(s.missed_deadlines == 0);
-  CHECK(rig.sink.frames().size() == 8);
+  REQUIRE(rig.sink.frames().size() == 8);
   CHECK(s.frames_published == 8);
   CHECK(rig.watchdog.kicks() == 4);
+  // Of the six frames waiting for the fourth cycle the newest four were processed.
+  const std::uint64_t expect[] = {1, 2, 3, 4, 7, 8, 9, 10};
+  for (std::size_t i = 0; i < 8; ++i) {
+    CHECK(rig.sink.frames()[i].frame_number == expect[i]);
+  }
 }
 
 TEST_CASE("a processor with an output lag publishes only what it produced") {
@@ -159,13 +164,14 @@ TEST_CASE("a slow step overruns, misses deadlines and the schedule resynchronise
   const auto& s = loop.stats();
   CHECK(s.overruns >= 1);
   CHECK(s.missed_deadlines >= 1);
-  // Cycle 1 wakes at 5000 and, while it works, frames 2 and 3 arrive and are drained too: it
-  // ends at 41000. Resync, not burst: the next wake-up is 45000 (the first boundary ahead), not
-  // 10000, 15000, ... in quick succession; cycle 3 is at 50000.
+  // Cycle 1 wakes at 5000 with frame 1 drained and ends at 17000 (frames 2 and 3 arrive
+  // meanwhile and wait). Resync, not burst: the next wake-up is 20000 (the first boundary
+  // ahead), not 10000, 15000 in quick succession; cycle 2 processes frames 2 and 3 and ends at
+  // 44000; cycle 3 wakes at 45000 with nothing to do.
   CHECK(s.cycles == 3);
   CHECK(s.frames_processed == 3);
-  CHECK(s.missed_deadlines == 1);
-  CHECK(rig.clock.now_us() == 50000);
+  CHECK(s.missed_deadlines == 2);
+  CHECK(rig.clock.now_us() == 45000);
   CHECK(loop.levels().fault);
   // The work itself was slow: the CPU time exceeded the budget as well.
   CHECK(s.overruns_cpu == s.overruns);

@@ -1,13 +1,13 @@
 // Loop: gaplessd's fixed-rate cycle. One thread; absolute deadlines (deadline += period); each
-// cycle gets its scheduled time, polls the source for up to max_frames_per_cycle frames (older
-// backlog is dropped and counted), runs the processor on each, publishes what it produced, drives
-// the LEDs and
-// kicks the watchdog. Measures everything, prints nothing. A missed deadline is counted and
-// the schedule resynchronised to the next period boundary, never caught up by bursting.
-// Callers: gaplessd's main (Linux HAL), the host simulator and loop tests (sim HAL).
+// cycle gets its scheduled time, drains the source and keeps the newest max_frames_per_cycle
+// frames (older backlog is dropped and counted), runs the processor on each, publishes what it
+// produced, drives the LEDs and kicks the watchdog. Measures everything, prints nothing. A missed
+// deadline is counted and the schedule resynchronised to the next period boundary, never caught up
+// by bursting. Callers: gaplessd's main (Linux HAL), the host simulator and loop tests (sim HAL).
 // Cost: bounded by max_frames_per_cycle x processor cost; no heap after construction.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 
@@ -46,9 +46,12 @@ class CycleObserver {
   virtual void on_cycle(const Loop& loop) noexcept = 0;
 };
 
+/// Largest backlog bound (frames processed per cycle) the loop holds room for.
+inline constexpr std::uint32_t kMaxFramesPerCycle = 16;
+
 struct LoopConfig {
-  std::uint64_t period_us = 5000;  // 200 Hz
-  std::uint32_t max_frames_per_cycle = 4;
+  std::uint64_t period_us = 5000;            // 200 Hz
+  std::uint32_t max_frames_per_cycle = 4;    // 1..kMaxFramesPerCycle; the newest are kept
   std::uint64_t input_timeout_us = 250'000;  // silence longer than this = input lost
   std::uint64_t heartbeat_half_period_us = 250'000;
   std::uint64_t budget_process_us = 2000;   // per cycle, all frames together
@@ -109,6 +112,7 @@ class Loop {
   LoopStats stats_;
   hal::StatusLevels levels_;
   core::PointFrame in_;
+  std::array<core::PointFrame, kMaxFramesPerCycle> pending_{};  // this cycle's frames (ring)
   core::MarkerFrame out_;
   std::uint64_t last_frame_number_ = 0;
   std::uint64_t last_input_us_ = 0;
