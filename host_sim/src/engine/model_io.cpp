@@ -162,8 +162,8 @@ void learn_chiralities(const Recording& r, const std::vector<std::size_t>& cols,
         found.push_back({q1, c});
       }
     }
-    std::sort(found.begin(), found.end(),
-              [](const Found& x, const Found& y) { return x.q1 > y.q1; });
+    std::stable_sort(found.begin(), found.end(),
+                     [](const Found& x, const Found& y) { return x.q1 > y.q1; });
     for (std::size_t k = 0; k < found.size() && k < o.chiralities_per_pair; ++k) {
       if (m.add_chirality(found[k].c) != core::Status::kOk) {
         return;  // capacity

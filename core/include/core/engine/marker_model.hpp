@@ -1,9 +1,10 @@
 // MarkerModel: what the engine knows about the marker set before it sees a frame: names, rigid
 // clusters (>= 3 markers on one segment with a reference layout), pairwise distance constraints
-// (mean, std) and the measurement noise level. Learned on the host (`gapless model`), stored as
-// TOML (docs/MODEL_FORMAT.md), copied into the engine at configure time.
+// (mean, std), chiralities (the handedness of four markers) and the measurement noise level.
+// Learned on the host (`gapless model`), stored as TOML (docs/MODEL_FORMAT.md), copied into
+// the engine at configure time.
 // Callers: core::engine::Engine, host_sim model learning / TOML I/O, tests.
-// Cost: fixed capacity, no heap; add_* are O(1), validate() O(constraints + clusters).
+// Cost: fixed capacity, no heap; add_* are O(1), validate() O(size of the model).
 // Units: mm.
 #pragma once
 

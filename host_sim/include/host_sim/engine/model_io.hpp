@@ -2,8 +2,9 @@
 // (docs/MODEL_FORMAT.md). Learning: pairwise distance statistics over the frames where both
 // markers are measured; rigid clusters = greedy cliques of pairs whose distance std is below a
 // threshold; constraints = each marker's most stable pairs; noise from second differences;
-// cluster layouts = Procrustes mean over the frames where the whole cluster is visible. The TOML
-// functions wrap firmware/model_file.hpp (the one reader/writer gaplessd uses too) and throw.
+// cluster layouts = Procrustes mean over the frames where the whole cluster is visible;
+// chiralities = quadruples around close constrained pairs whose signed volume kept its sign. The
+// TOML functions wrap firmware/model_file.hpp (the one reader/writer gaplessd uses too) and throw.
 // Callers: `gapless model`, `gapless sim`, `gapless clean`, `gapless demo`, tests.
 // Cost: learning O(M^2 F); may allocate; throws host_sim::Error (file/field and reason).
 // Units: mm.
