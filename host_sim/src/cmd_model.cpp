@@ -1,5 +1,5 @@
 // `gapless model LABELED_RECORDING -o MODEL.toml`: learns a marker model (names, rigid clusters,
-// distance constraints, noise) from a labeled trial (docs/MODEL_FORMAT.md).
+// distance constraints, chiralities, noise) from a labeled trial (docs/MODEL_FORMAT.md).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <memory>
@@ -29,6 +29,8 @@ void add_model_command(CLI::App& app, int& exit_code) {
                   "Most stable pairs kept per marker");
   cmd->add_option("--cross-constraints-per-marker", a->learn.cross_constraints_per_marker,
                   "Further most stable pairs per marker to markers outside its rigid cluster");
+  cmd->add_option("--chiralities-per-pair", a->learn.chiralities_per_pair,
+                  "Handedness entries kept per close marker pair (0 = none)");
   cmd->callback([a, &exit_code] {
     const Recording r = io::read_recording(a->in);
     const core::engine::MarkerModel m = engine::learn_model(r, a->learn);

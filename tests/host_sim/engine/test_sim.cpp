@@ -152,6 +152,9 @@ TEST_CASE("model learning keeps the handedness of a bar and its neighbours", "[h
   CHECK(error_of(head + "d = \"D\"\nsign = 1\nmin_abs = 2\n").find("0 < min_abs <= 1") !=
         std::string::npos);
   CHECK(error_of(head + "d = \"D\"\nsign = 1\n").find("min_abs") != std::string::npos);
+  engine::LearnOptions none;
+  none.chiralities_per_pair = 0;
+  CHECK(engine::learn_model(bar_recording(), none).chiralities.empty());
 }
 
 TEST_CASE("fault profiles: defaults, overrides, unknown keys", "[host][sim]") {

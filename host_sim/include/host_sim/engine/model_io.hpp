@@ -36,7 +36,7 @@ struct LearnOptions {
   /// Chiralities: for each constrained pair closer than this (mean), the quadruples with two
   /// of the pair's constraint neighbours whose normalised signed volume kept its sign in at
   /// least `chirality_share` of the frames, the `chiralities_per_pair` with the largest 1st
-  /// percentile of its magnitude (at least `chirality_min_abs`). 0 pairs = none.
+  /// percentile of its magnitude (at least `chirality_min_abs`). `chiralities_per_pair` 0 = none.
   double chirality_max_pair_mm = 150.0;
   double chirality_share = 0.995;
   double chirality_min_abs = 0.02;
