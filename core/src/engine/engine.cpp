@@ -1267,6 +1267,41 @@ void Engine::handle_leftovers() noexcept {
   }
 }
 
+std::size_t Engine::just_lost_owner(std::size_t m, const Vec3f& cp,
+                                    const std::int16_t* pom) const noexcept {
+  // The structured search gave the candidate at cp to m, hidden for a while (longer than the
+  // near-prediction bound) with a prediction. A marker measured in the previous frame that
+  // lost its point (it moved past its gate: a foot at 50 Hz) and that the search left out,
+  // with cp nearer its prediction in gates than m's and its constraints fitting but one,
+  // is the owner (the tennis serve's seed 6: a lost LTOE took the point LHEE had one frame
+  // before, for 7 s). Not for a marker without a prediction: the structure alone places it.
+  const Track& t = tracks_[m];
+  const int long_gap = std::max(1, static_cast<int>(std::lround(kNearMaxGapS * config_.rate_hz)));
+  if (t.src == PredictionSource::kNone || t.since_meas <= long_gap) {
+    return m;
+  }
+  std::size_t owner = m;
+  float best = (cp - t.pred_mm).norm() / t.gate_mm;
+  for (std::size_t o = 0; o < model_.marker_count; ++o) {
+    const Track& u = tracks_[o];
+    if (o == m || u.point >= 0 || pom[o] >= 0 || u.since_meas > advance_ ||
+        u.src == PredictionSource::kNone) {
+      continue;
+    }
+    const float gates = (cp - u.pred_mm).norm() / u.gate_mm;
+    if (gates > kCandidatePredGates || gates >= best) {
+      continue;
+    }
+    int checked = 0;
+    float r2 = 0.0F;
+    if (constraint_score(o, cp, &checked, &r2) <= 1.0F && r2 <= kNearMaxR2) {
+      best = gates;
+      owner = o;
+    }
+  }
+  return owner;
+}
+
 void Engine::note_continued_candidate(std::size_t k) noexcept {
   // A candidate without a point this frame may have been continued by a hidden marker that
   // took its point in pass 2: then the candidate's earlier frames were that marker's (the lag
@@ -1359,7 +1394,7 @@ void Engine::identify_candidates() noexcept {
           continue;  // fits the distances but not where the marker can be: a ghost near a mate
         }
         taken[static_cast<std::size_t>(pom[m])] = 1;
-        take(m, static_cast<std::size_t>(pom[m]));
+        take(just_lost_owner(m, cp, pom.data()), static_cast<std::size_t>(pom[m]));
       }
     }
   }

@@ -23,7 +23,7 @@ struct Run {
 };
 
 Run simulate(const std::string& rel, const engine::FaultProfile& faults, std::size_t learn_to = 0,
-             std::size_t sim_from = 0, int lag = 0) {
+             std::size_t sim_from = 0, int lag = 0, std::uint64_t seed = 1) {
   const Recording full = io::read_recording(test_support::data_path(rel));
   engine::LearnOptions lo;
   lo.last_frame = learn_to;
@@ -31,7 +31,7 @@ Run simulate(const std::string& rel, const engine::FaultProfile& faults, std::si
   run.model = engine::learn_model(full, lo);
   const Recording truth = sim_from > 0 ? slice_frames(full, sim_from) : full;
   const std::vector<int> idx = engine::match_columns(truth, run.model);
-  const engine::SimInput input = engine::inject_faults(truth, idx, faults, 1);
+  const engine::SimInput input = engine::inject_faults(truth, idx, faults, seed);
   engine::SimOptions opt;
   opt.engine.rate_hz = static_cast<float>(truth.rate_hz);
   opt.lag_frames = lag;
@@ -128,16 +128,36 @@ TEST_CASE("sim on a 50 Hz tennis serve (fast arm, low rate) with the default fau
       simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
                engine::FaultProfile{})
           .result;
-  // The hardest case here: 50 Hz, racket arm moving up to ~20 cm per frame. Seed 1: 99.81 %
+  // The hardest case here: 50 Hz, racket arm moving up to ~20 cm per frame. Seed 1: 99.82 %
   // (target 99.9 %: NOT met), ghost leakage 0.052 % of the output samples (target 0.1 %: met
-  // on seed 1; 8 of seeds 1-16 are above it), 1.36 % of the ghost points, no swap > 10
-  // frames (target met on seed 1; 0-9 over seeds 1-16). The serve depends on the faults
-  // drawn: seeds 1-8 give 95.8-99.8 % (mean 98.89 %), seeds 9-16 99.0-99.9 % (mean 99.47 %;
-  // docs/ENGINE.md).
+  // on seed 1; 9 of seeds 1-16 are above it), 1.36 % of the ghost points, no swap > 10
+  // frames (target met on seed 1; 0-6 over seeds 1-16). The serve depends on the faults
+  // drawn (docs/ENGINE.md has seeds 1-16).
   CHECK(r.accuracy >= 0.995);
   CHECK(r.ghost_leakage_output <= 0.001);
   CHECK(r.ghost_leakage <= 0.015);
   CHECK(r.long_swaps <= 1);
+}
+
+TEST_CASE("tennis serve: a wrist bar's mirror and a lost toe taking the heel's point",
+          "[sim][real]") {
+  const char* serve = "kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d";
+  {
+    // Seed 13: LWRA and LWRB swapped while LFIN was hidden (only loose distances left); the
+    // mirror repair by the model's chiralities ends it: 99.71 % (99.22 % without, 5 swaps
+    // > 10 frames instead of 1).
+    const engine::SimResult r =
+        simulate(serve, engine::FaultProfile{}, 0, 0, 0, /*seed=*/13).result;
+    CHECK(r.accuracy >= 0.996);
+    CHECK(r.long_swaps <= 2);
+  }
+  {
+    // Seed 6: the whole left foot hidden, LHEE loses its point for one frame (it moved past
+    // its gate) and the search gives it to LTOE, hidden for 56 frames, for the rest of the
+    // trial, unless the marker measured the frame before takes it: 98.04 % (95.84 % without).
+    const engine::SimResult r = simulate(serve, engine::FaultProfile{}, 0, 0, 0, /*seed=*/6).result;
+    CHECK(r.accuracy >= 0.975);
+  }
 }
 
 TEST_CASE("identification from scratch with a model learned from another part of the trial",
@@ -168,10 +188,11 @@ TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real
     int lag;
     double min_ratio;
   };
-  // 100 ms of lag at 240 Hz, 60 Hz and 50 Hz. Measured (seed 1): kneel 3.8x (2.98 -> 0.78 mm),
-  // tennis 2.4x (7.16 -> 2.94 mm). Walk 1.4x (1.92 -> 1.39 mm; target 2x NOT met): lag 6 fills
+  // 100 ms of lag at 240 Hz, 60 Hz and 50 Hz. Measured (seed 1): kneel 4.5x (2.98 -> 0.67 mm),
+  // tennis 2.6x (7.16 -> 2.79 mm). Walk 1.4x (1.92 -> 1.37 mm; target 2x NOT met): lag 6 fills
   // better than before the weighted neighbour fit (2.05 mm), but lag 0 gained more (7.21 mm
-  // before, 3.5x then); the held guard is 1.3x.
+  // before, 3.5x then); the held guard is 1.3x. Pooled over seeds 1-16 the ratios are lower
+  // (docs/ENGINE.md): kneel 2.07x, walk 1.05x, tennis 1.18x.
   for (const Case c :
        {Case{"aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24,
              2.0},

@@ -294,6 +294,8 @@ class Engine {
   void repair_swaps() noexcept;
   void exchange_points(std::size_t a, std::size_t b) noexcept;
   void repair_mirrors() noexcept;
+  [[nodiscard]] std::size_t just_lost_owner(std::size_t m, const Vec3f& cp,
+                                            const std::int16_t* pom) const noexcept;
   float pair_misfit(std::size_t m, const Vec3f& pos, std::size_t skip, int* checked = nullptr,
                     int* broken = nullptr) const noexcept;
   /// recent: a constraint also holds when the distance is within tolerance of the one at the
