@@ -129,6 +129,7 @@ Status Engine::configure(const MarkerModel& model, const EngineConfig& config) n
     }
   }
   sid_reach_mm_ = config.max_speed_mm_per_s / config.rate_hz + config.gate_min_mm;
+  near_max_gap_frames_ = std::max(1, static_cast<int>(std::lround(kNearMaxGapS * config.rate_hz)));
   max_predict_frames_ = config.max_predict_frames > 0
                             ? config.max_predict_frames
                             : static_cast<int>(std::lround(2.0F * config.rate_hz));
@@ -1276,8 +1277,7 @@ std::size_t Engine::just_lost_owner(std::size_t m, const Vec3f& cp,
   // is the owner (the tennis serve's seed 6: a lost LTOE took the point LHEE had one frame
   // before, for 7 s). Not for a marker without a prediction: the structure alone places it.
   const Track& t = tracks_[m];
-  const int long_gap = std::max(1, static_cast<int>(std::lround(kNearMaxGapS * config_.rate_hz)));
-  if (t.src == PredictionSource::kNone || t.since_meas <= long_gap) {
+  if (t.src == PredictionSource::kNone || t.since_meas <= near_max_gap_frames_) {
     return m;
   }
   std::size_t owner = m;
@@ -1405,7 +1405,6 @@ void Engine::identify_candidates() noexcept {
     // model's range for a few frames after it reappears. A ghost near the hidden marker fits
     // the tight constraints worse (the mean-residual bound) or breaks more of them.
     std::array<std::int16_t, kMaxPoints> near_m{};
-    const int max_gap = std::max(1, static_cast<int>(std::lround(kNearMaxGapS * config_.rate_hz)));
     for (std::size_t ci = 0; ci < nc; ++ci) {
       near_m[ci] = -1;
       if (taken[ci] != 0) {
@@ -1422,7 +1421,8 @@ void Engine::identify_candidates() noexcept {
           near_m[ci] = static_cast<std::int16_t>(m);
         }
       }
-      if (hits != 1 || tracks_[static_cast<std::size_t>(near_m[ci])].since_meas > max_gap) {
+      if (hits != 1 ||
+          tracks_[static_cast<std::size_t>(near_m[ci])].since_meas > near_max_gap_frames_) {
         near_m[ci] = -1;
       }
     }
