@@ -210,6 +210,7 @@ void Engine::reset() noexcept {
     t.nsnap_mask = 0;
     t.tsnap_mask = 0;
     t.last_established = false;
+    t.fit_once = false;
     t.weak = false;
     t.innov_ms_mm2 = 0.0F;
     t.since_acquired = 0;
@@ -260,6 +261,7 @@ void Engine::step(const PointFrame& in, MarkerFrame& out) noexcept {
     owner_[p] = -1;
     fate_[p] = PointFate::kGhost;
     point_cand_[p] = -1;
+    continues_[p] = -2;
     if (!pts_[p].allFinite()) {
       owner_[p] = -2;  // unusable: a ghost by definition
       ++counters_.ghosts_rejected;
@@ -344,6 +346,7 @@ void Engine::time_update(int advance) noexcept {
     Track& t = tracks_[m];
     t.point = -1;
     t.clean = false;
+    t.unfit = false;
     t.gap_before = 0;
     t.src = PredictionSource::kNone;
     if (t.state == TrackState::kUnseen) {
@@ -679,7 +682,7 @@ void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_p
       const auto c = static_cast<std::size_t>(by_x[k].col);
       const auto p = static_cast<std::size_t>(free_cols_[c]);
       const float d2 = (pts_[p] - t.pred_mm).squaredNorm();
-      if (d2 < g2) {
+      if (d2 < g2 && !ghost_beside(static_cast<std::size_t>(rows[r]), p, d2)) {
         const bool same_id = sids_[p] != 0 && sids_[p] == t.source_id;
         add_edge(r, c, d2 / g2 - (same_id ? config_.source_id_bonus : 0.0F));
       }
@@ -706,9 +709,10 @@ void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_p
     if (in_gate) {
       continue;  // inside the gate: done above
     }
-    const float d2 = (pts_[static_cast<std::size_t>(free_cols_[c])] - t.pred_mm).squaredNorm();
+    const auto p = static_cast<std::size_t>(free_cols_[c]);
+    const float d2 = (pts_[p] - t.pred_mm).squaredNorm();
     const float reach = sid_reach_mm_ * static_cast<float>(t.since_meas);
-    if (d2 < reach * reach) {
+    if (d2 < reach * reach && !ghost_beside(static_cast<std::size_t>(rows[r]), p, d2)) {
       add_edge(r, c, 0.99F - config_.source_id_bonus);
     }
   }
@@ -897,6 +901,7 @@ void Engine::check_consistency() noexcept {
     // Only a sight that fits the model by the strict rule may later serve as the reference of
     // the recent-distance test (a swap the lenient rule let through must not vouch for itself).
     t.clean = !strict_fail;
+    t.unfit = strict_fail;
     const bool model_fail =
         provisional ? strict_fail : bad >= 2.0F && 2.0F * bad > static_cast<float>(checked);
     bool drop = model_fail;
@@ -1242,6 +1247,10 @@ void Engine::handle_leftovers() noexcept {
       }
     } else {
       Candidate& c = cands_[best];
+      // Another source id: the capture system saw a new trajectory (a marker reappearing where
+      // a ghost ended); what the candidate coexisted with no longer speaks against it.
+      const bool new_segment = sids_[p] != 0 && c.source_id != 0 && sids_[p] != c.source_id;
+      c.span = new_segment ? 0 : c.span + advance_;
       c.vel_mm_per_frame = (pts_[p] - c.pos_mm) / static_cast<float>(advance_);
       c.pos_mm = pts_[p];
       c.source_id = sids_[p];
@@ -1268,7 +1277,7 @@ void Engine::handle_leftovers() noexcept {
   }
 }
 
-std::size_t Engine::just_lost_owner(std::size_t m, const Vec3f& cp,
+std::size_t Engine::just_lost_owner(std::size_t m, std::size_t k, const Vec3f& cp,
                                     const std::int16_t* pom) const noexcept {
   // The structured search gave the candidate at cp to m, hidden for a while (longer than the
   // near-prediction bound) with a prediction. A marker measured in the previous frame that
@@ -1285,7 +1294,7 @@ std::size_t Engine::just_lost_owner(std::size_t m, const Vec3f& cp,
   for (std::size_t o = 0; o < model_.marker_count; ++o) {
     const Track& u = tracks_[o];
     if (o == m || u.point >= 0 || pom[o] >= 0 || u.since_meas > advance_ ||
-        u.src == PredictionSource::kNone) {
+        u.src == PredictionSource::kNone || coexisted(o, k)) {
       continue;
     }
     const float gates = (cp - u.pred_mm).norm() / u.gate_mm;
@@ -1326,6 +1335,65 @@ void Engine::note_continued_candidate(std::size_t k) noexcept {
       return;
     }
   }
+}
+
+bool Engine::coexisted(std::size_t m, std::size_t k) const noexcept {
+  // A sight that failed the model does not count: a marker that followed a swapped source id
+  // onto another's point may have left its own point to the candidate.
+  const Track& t = tracks_[m];
+  return t.state != TrackState::kUnseen && t.point < 0 && t.fit_once &&
+         last_frame_number_ - t.fit_frame <= static_cast<std::uint64_t>(cands_[k].span);
+}
+
+int Engine::continued_candidate(std::size_t p) noexcept {
+  if (continues_[p] != -2) {
+    return continues_[p];
+  }
+  // Distance of point q to candidate c's expected position, a shared source id counting as
+  // four times nearer (as in handle_leftovers).
+  const auto dist = [this](std::size_t q, const Candidate& c) {
+    const Vec3f expect = c.pos_mm + c.vel_mm_per_frame * static_cast<float>(advance_);
+    const float d = (pts_[q] - expect).norm();
+    return sids_[q] != 0 && sids_[q] == c.source_id ? 0.25F * d : d;
+  };
+  int best = -1;
+  float best_d = 0.5F * config_.gate_max_mm;
+  for (std::size_t k = 0; k < kMaxPoints; ++k) {
+    const Candidate& c = cands_[k];
+    if (!c.alive) {
+      continue;
+    }
+    const float d = dist(p, c);
+    if (d < best_d) {
+      best_d = d;
+      best = static_cast<int>(k);
+    }
+  }
+  if (best >= 0) {
+    // Only the candidate's nearest point continues it: the real marker beside a ghost is
+    // often as near the ghost's expected position as the gate.
+    const Candidate& c = cands_[static_cast<std::size_t>(best)];
+    for (std::size_t q = 0; q < npts_ && best >= 0; ++q) {
+      if (q != p && owner_[q] != -2 && dist(q, c) < best_d) {
+        best = -1;
+      }
+    }
+  }
+  continues_[p] = static_cast<std::int16_t>(best);
+  return best;
+}
+
+bool Engine::ghost_beside(std::size_t m, std::size_t p, float d2) noexcept {
+  const int k = continued_candidate(p);
+  if (k < 0 || !coexisted(m, static_cast<std::size_t>(k))) {
+    return false;
+  }
+  const Candidate& c = cands_[static_cast<std::size_t>(k)];
+  if (sids_[p] != 0 && sids_[p] == c.source_id) {
+    return true;
+  }
+  const Vec3f expect = c.pos_mm + c.vel_mm_per_frame * static_cast<float>(advance_);
+  return 4.0F * (pts_[p] - expect).squaredNorm() < d2;
 }
 
 void Engine::push_late(std::size_t m, std::size_t candidate, int frames_back) noexcept {
@@ -1389,12 +1457,16 @@ void Engine::identify_candidates() noexcept {
         }
         const Track& t = tracks_[m];
         const Vec3f& cp = cpos[static_cast<std::size_t>(pom[m])];
+        if (coexisted(m, static_cast<std::size_t>(cidx[static_cast<std::size_t>(pom[m])]))) {
+          continue;  // seen beside the marker: a ghost (tennis serve seed 5, RSHO)
+        }
         if (t.src != PredictionSource::kNone &&
             (cp - t.pred_mm).norm() > kCandidatePredGates * t.gate_mm) {
           continue;  // fits the distances but not where the marker can be: a ghost near a mate
         }
         taken[static_cast<std::size_t>(pom[m])] = 1;
-        take(just_lost_owner(m, cp, pom.data()), static_cast<std::size_t>(pom[m]));
+        const auto ci = static_cast<std::size_t>(pom[m]);
+        take(just_lost_owner(m, static_cast<std::size_t>(cidx[ci]), cp, pom.data()), ci);
       }
     }
   }
@@ -1413,7 +1485,8 @@ void Engine::identify_candidates() noexcept {
       int hits = 0;
       for (std::size_t m = 0; m < n; ++m) {
         const Track& t = tracks_[m];
-        if (t.point >= 0 || t.src == PredictionSource::kNone) {
+        if (t.point >= 0 || t.src == PredictionSource::kNone ||
+            coexisted(m, static_cast<std::size_t>(cidx[ci]))) {
           continue;
         }
         if ((cpos[ci] - t.pred_mm).norm() <= kCandidatePredGates * t.gate_mm) {
@@ -1433,7 +1506,7 @@ void Engine::identify_candidates() noexcept {
       const auto m = static_cast<std::size_t>(near_m[ci]);
       bool alone = true;
       for (std::size_t cj = 0; cj < nc && alone; ++cj) {
-        alone = cj == ci || taken[cj] != 0 ||
+        alone = cj == ci || taken[cj] != 0 || coexisted(m, static_cast<std::size_t>(cidx[cj])) ||
                 (cpos[cj] - tracks_[m].pred_mm).norm() > kCandidatePredGates * tracks_[m].gate_mm;
       }
       if (!alone) {
@@ -1458,7 +1531,7 @@ void Engine::identify_candidates() noexcept {
     float best = 1.0e30F;
     for (std::size_t m = 0; m < n; ++m) {
       const Track& t = tracks_[m];
-      if (t.point >= 0) {
+      if (t.point >= 0 || coexisted(m, static_cast<std::size_t>(cidx[ci]))) {
         continue;
       }
       bool constrained = false;
@@ -1769,6 +1842,10 @@ void Engine::update_tracks() noexcept {
       t.last_established = established;
       if (t.last_established) {
         t.tsnap_frame = last_frame_number_;
+      }
+      if (!t.unfit) {
+        t.fit_frame = last_frame_number_;
+        t.fit_once = true;
       }
       t.nsnap_mask = 0;
       for (std::size_t k = 0; k < adj_[m].size(); ++k) {

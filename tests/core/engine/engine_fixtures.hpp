@@ -105,6 +105,7 @@ struct FrameBuilder {
   std::vector<std::uint32_t> ids;  // source id per marker (0 = anonymous)
   std::vector<bool> hidden;
   std::vector<Vec3f> ghosts;
+  std::vector<std::uint32_t> ghost_ids;  // source id per ghost (0 when missing)
 
   explicit FrameBuilder(std::size_t n) : ids(n, 0), hidden(n, false) {
     for (std::size_t i = 0; i < n; ++i) {
@@ -133,9 +134,10 @@ struct FrameBuilder {
         truth->push_back(static_cast<int>(k));
       }
     }
-    for (const Vec3f& g : ghosts) {
+    for (std::size_t k = 0; k < ghosts.size(); ++k) {
       core::Point p;
-      p.pos_mm = g;
+      p.pos_mm = ghosts[k];
+      p.source_id = k < ghost_ids.size() ? ghost_ids[k] : 0U;
       (void)f.points.push_back(p);
       if (truth != nullptr) {
         truth->push_back(-1);

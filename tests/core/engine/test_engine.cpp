@@ -859,6 +859,116 @@ TEST_CASE("a briefly hidden marker that reappears stretched is identified near i
   }
 }
 
+TEST_CASE("a point seen beside a marker is not that marker when the marker hides",
+          "[engine][ghosts][candidates]") {
+  // A loose skin marker S (8 mm spread to each of four anchors) and a marker U never seen (so
+  // a spare point is a candidate, not rejected at once as an excess point; U's distance to A0
+  // keeps it from taking one near S). A reflection R
+  // beside S is there while S is measured; then S is hidden. R fits S's distances, in S's
+  // gate (association would take it) or just outside (the candidate search would), but it
+  // was a separate point beside S: it is a ghost, not S reappearing.
+  core::engine::MarkerModel model;
+  for (const char* n : {"A0", "A1", "A2", "A3", "S", "U"}) {
+    REQUIRE(model.add_marker(n) == core::Status::kOk);
+  }
+  model.noise_mm = 0.3F;
+  const Vec3f base(0, 0, 1000);
+  const std::vector<Vec3f> anchors = {base + Vec3f(50, 0, 0), base + Vec3f(0, 50, 0),
+                                      base + Vec3f(0, 0, 50), base + Vec3f(0, 0, -50)};
+  for (MarkerIndex i = 0; i < 4; ++i) {
+    for (MarkerIndex j = i + 1; j < 4; ++j) {
+      REQUIRE(model.add_constraint(i, j, (anchors[i] - anchors[j]).norm(), 0.5F) ==
+              core::Status::kOk);
+    }
+    REQUIRE(model.add_constraint(i, 4, 50.0F, 8.0F) == core::Status::kOk);
+  }
+  REQUIRE(model.add_constraint(0, 5, 450.0F, 1.0F) == core::Status::kOk);
+  model.extent_mm = 600.0F;
+  const bool with_ids = GENERATE(false, true);
+  INFO((with_ids ? "source ids" : "anonymous points"));
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(6);
+  fb.hidden[5] = true;
+  if (!with_ids) {
+    fb.ids.assign(6, 0);
+  }
+  std::vector<Vec3f> pos = anchors;
+  pos.push_back(base);
+  pos.push_back(base + Vec3f(500, 0, 0));
+  for (int k = 0; k < 30; ++k) {
+    r.step(fb, pos);
+    REQUIRE(r.correct(4));
+  }
+  const bool in_gate = GENERATE(true, false);
+  INFO((in_gate ? "reflection in the gate" : "reflection outside the gate"));
+  const Vec3f reflection = base + (in_gate ? Vec3f(0, 3.0F, 0) : Vec3f(-15, 5, 0));
+  fb.ghosts = {reflection};
+  if (with_ids) {
+    fb.ghost_ids = {90};
+  }
+  for (int k = 0; k < 5; ++k) {
+    r.step(fb, pos);
+    REQUIRE(r.correct(4));
+  }
+  fb.hidden[4] = true;
+  const int hidden_frames = GENERATE(3, 20);
+  INFO("S hidden for " << hidden_frames << " frames");
+  for (int k = 0; k < hidden_frames; ++k) {
+    r.step(fb, pos);
+    INFO("frame " << k << " with S hidden");
+    if (k == 0) {
+      REQUIRE(((reflection - r.engine->predicted_mm(4)).norm() < r.engine->gate_mm(4)) ==
+              in_gate);
+    }
+    CHECK(r.engine->assigned_point(4) < 0);
+    CHECK(r.out.markers[4].state == MarkerState::kPredicted);
+  }
+  SECTION("S reappears beside the reflection: S takes its own point") {
+    fb.hidden[4] = false;
+    for (int k = 0; k < 10; ++k) {
+      r.step(fb, pos);
+      INFO("frame " << k << " after S reappeared");
+      CHECK(r.correct(4));
+    }
+  }
+  if (hidden_frames == 20) {
+    SECTION("S reappears moved, nearer the reflection than its prediction: S takes its point") {
+      // Only the reflection's own point continues the reflection's track: S's point is not
+      // a ghost for being near it (the serve's racket arm moves 100 mm past its prediction).
+      fb.hidden[4] = false;
+      pos[4] = base + Vec3f(-12, 0, 0);
+      for (int k = 0; k < 10; ++k) {
+        r.step(fb, pos);
+        INFO("frame " << k << " after S reappeared");
+        if (k == 0) {
+          REQUIRE((pos[4] - r.engine->predicted_mm(4)).norm() < r.engine->gate_mm(4));
+        }
+        CHECK(r.correct(4));
+      }
+    }
+  }
+  if (with_ids && hidden_frames == 3) {
+    SECTION("the reflection ends as S reappears under a new source id: S at once") {
+      // S comes back outside its gate (it moved while hidden): its point continues the
+      // reflection's candidate track (the nearest, in the same frame), but the new source id
+      // starts a new segment that was never beside S.
+      fb.ghosts.clear();
+      fb.hidden[4] = false;
+      fb.ids[4] = 77;
+      pos[4] = base + Vec3f(-12, 0, 0);
+      for (int k = 0; k < 5; ++k) {
+        r.step(fb, pos);
+        INFO("frame " << k << " after S reappeared");
+        if (k == 0) {
+          REQUIRE((pos[4] - r.engine->predicted_mm(4)).norm() > r.engine->gate_mm(4));
+        }
+        CHECK(r.correct(4));
+      }
+    }
+  }
+}
+
 TEST_CASE("a hidden marker's neighbour fit is pulled back to its same-segment distances",
           "[engine][predict]") {
   // Thigh markers A0..A4 stay put; the shank (B0..B2 and the skin marker S) swings about the

@@ -160,6 +160,20 @@ TEST_CASE("tennis serve: a wrist bar's mirror and a lost toe taking the heel's p
   }
 }
 
+TEST_CASE("tennis serve: a reflection seen beside a marker does not become it when it hides",
+          "[sim][real][ghosts]") {
+  // Near reflections follow a marker at 10-60 mm and outlive its occlusion; the serve's loose
+  // shoulder and arm distances fit them. A point that was there beside the marker is not the
+  // marker: output leakage on seeds 6 and 10 is 0.000 % and 0.038 % (0.113 % and 0.178 %
+  // without the rule).
+  const char* serve = "kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d";
+  for (const std::uint32_t seed : {6U, 10U}) {
+    INFO("seed " << seed);
+    const engine::SimResult r = simulate(serve, engine::FaultProfile{}, 0, 0, 0, seed).result;
+    CHECK(r.ghost_leakage_output < 0.001);
+  }
+}
+
 TEST_CASE("identification from scratch with a model learned from another part of the trial",
           "[sim][real][scratch]") {
   // Model from the first half, engine started cold on the second half: every visible marker

@@ -256,6 +256,9 @@ class Engine {
     Vec3f tsnap_self_mm = Vec3f::Zero();
     std::uint32_t tsnap_mask = 0;
     std::uint64_t tsnap_frame = 0;  // input frame number of the trusted snapshot
+    std::uint64_t fit_frame = 0;    // input frame number of the last sight not failing the model
+    bool fit_once = false;          // fit_frame is set
+    bool unfit = false;             // this frame's point fails the strict model test
     bool last_established = false;  // the last measurement was an established, clean one
     bool clean = false;             // this frame's point fits the model (strict rule)
     bool weak = false;  // identified with no constraint neighbour measured: not a reference yet
@@ -265,6 +268,7 @@ class Engine {
     Vec3f vel_mm_per_frame = Vec3f::Zero();
     std::uint32_t source_id = 0;
     int age = 0;
+    int span = 0;    // capture frames from its first point to this frame
     int point = -1;  // this frame
     bool alive = false;
   };
@@ -294,7 +298,7 @@ class Engine {
   void repair_swaps() noexcept;
   void exchange_points(std::size_t a, std::size_t b) noexcept;
   void repair_mirrors() noexcept;
-  [[nodiscard]] std::size_t just_lost_owner(std::size_t m, const Vec3f& cp,
+  [[nodiscard]] std::size_t just_lost_owner(std::size_t m, std::size_t k, const Vec3f& cp,
                                             const std::int16_t* pom) const noexcept;
   float pair_misfit(std::size_t m, const Vec3f& pos, std::size_t skip, int* checked = nullptr,
                     int* broken = nullptr) const noexcept;
@@ -306,6 +310,16 @@ class Engine {
   void handle_leftovers() noexcept;
   void identify_candidates() noexcept;
   void note_continued_candidate(std::size_t k) noexcept;
+  /// Whether marker m was measured while candidate k already had its points: then the
+  /// candidate is another point (a ghost beside it), not m reappearing.
+  [[nodiscard]] bool coexisted(std::size_t m, std::size_t k) const noexcept;
+  /// The live candidate point p continues (nearest expected position, same source id
+  /// preferred, within half the largest gate), or -1.
+  int continued_candidate(std::size_t p) noexcept;
+  /// Whether point p, at squared distance d2 from m's prediction, is a ghost seen beside m:
+  /// it continues a candidate that coexisted with m, by source id or clearly nearer the
+  /// candidate than m's prediction.
+  bool ghost_beside(std::size_t m, std::size_t p, float d2) noexcept;
   void identify_from_scratch() noexcept;
   // The search under way: its points' indices in the current frame (-1 lost) and positions.
   void follow_scratch_points() noexcept;
@@ -359,6 +373,9 @@ class Engine {
   int advance_ = 1;
   FixedVector<LabelCorrection, kMaxCorrections> corrections_;
   std::array<std::int16_t, kMaxPoints> point_cand_{};
+  // The live candidate a point continues, looked up when association first needs it (-2:
+  // not looked up this frame, -1: none).
+  std::array<std::int16_t, kMaxPoints> continues_{};
   AssignmentSolver solver_;
   ScratchIdentifier scratch_;
   FrameCounters counters_{};
