@@ -261,7 +261,6 @@ void Engine::step(const PointFrame& in, MarkerFrame& out) noexcept {
     owner_[p] = -1;
     fate_[p] = PointFate::kGhost;
     point_cand_[p] = -1;
-    continues_[p] = -2;
     if (!pts_[p].allFinite()) {
       owner_[p] = -2;  // unusable: a ghost by definition
       ++counters_.ghosts_rejected;
@@ -269,6 +268,13 @@ void Engine::step(const PointFrame& in, MarkerFrame& out) noexcept {
   }
 
   time_update(advance_);
+  nlive_cands_ = 0;
+  for (std::size_t k = 0; k < kMaxPoints; ++k) {
+    if (cands_[k].alive) {
+      live_cands_[nlive_cands_++] = static_cast<std::int16_t>(k);
+    }
+  }
+  match_live_candidates();
   std::size_t nrows = 0;
   for (std::size_t m = 0; m < model_.marker_count; ++m) {
     const TrackState s = tracks_[m].state;
@@ -1345,46 +1351,61 @@ bool Engine::coexisted(std::size_t m, std::size_t k) const noexcept {
          last_frame_number_ - t.fit_frame <= static_cast<std::uint64_t>(cands_[k].span);
 }
 
-int Engine::continued_candidate(std::size_t p) noexcept {
-  if (continues_[p] != -2) {
-    return continues_[p];
+void Engine::match_live_candidates() noexcept {
+  // Point p continues live candidate k when each is the other's nearest (squared distance to
+  // the expected position, a shared source id counting as four times nearer, as in
+  // handle_leftovers) within half the largest gate: the real marker beside a ghost is often
+  // as near the ghost's expected position as the ghost's own point. O(C P + C^2).
+  for (std::size_t p = 0; p < npts_; ++p) {
+    continues_[p] = -1;
   }
-  // Distance of point q to candidate c's expected position, a shared source id counting as
-  // four times nearer (as in handle_leftovers).
-  const auto dist = [this](std::size_t q, const Candidate& c) {
+  if (nlive_cands_ == 0) {
+    return;
+  }
+  const float reach = 0.5F * config_.gate_max_mm;
+  const auto dist2 = [this](std::size_t q, const Candidate& c) {
     const Vec3f expect = c.pos_mm + c.vel_mm_per_frame * static_cast<float>(advance_);
-    const float d = (pts_[q] - expect).norm();
-    return sids_[q] != 0 && sids_[q] == c.source_id ? 0.25F * d : d;
+    const float d2 = (pts_[q] - expect).squaredNorm();
+    return sids_[q] != 0 && sids_[q] == c.source_id ? 0.0625F * d2 : d2;
   };
-  int best = -1;
-  float best_d = 0.5F * config_.gate_max_mm;
-  for (std::size_t k = 0; k < kMaxPoints; ++k) {
-    const Candidate& c = cands_[k];
-    if (!c.alive) {
-      continue;
+  std::array<float, kMaxPoints> best2{};
+  for (std::size_t i = 0; i < nlive_cands_; ++i) {
+    const Candidate& c = cands_[static_cast<std::size_t>(live_cands_[i])];
+    cand_nearest_[i] = -1;
+    if (c.span < advance_) {
+      continue;  // no marker measured since it appeared (every sight is >= advance_ ago)
     }
-    const float d = dist(p, c);
-    if (d < best_d) {
-      best_d = d;
-      best = static_cast<int>(k);
-    }
-  }
-  if (best >= 0) {
-    // Only the candidate's nearest point continues it: the real marker beside a ghost is
-    // often as near the ghost's expected position as the gate.
-    const Candidate& c = cands_[static_cast<std::size_t>(best)];
-    for (std::size_t q = 0; q < npts_ && best >= 0; ++q) {
-      if (q != p && owner_[q] != -2 && dist(q, c) < best_d) {
-        best = -1;
+    int nearest = -1;
+    float nd2 = reach * reach;
+    for (std::size_t q = 0; q < npts_; ++q) {
+      const float d2 = owner_[q] != -2 ? dist2(q, c) : 1.0e30F;
+      if (d2 < nd2) {
+        nd2 = d2;
+        nearest = static_cast<int>(q);
       }
     }
+    cand_nearest_[i] = static_cast<std::int16_t>(nearest);
+    best2[i] = nd2;
   }
-  continues_[p] = static_cast<std::int16_t>(best);
-  return best;
+  for (std::size_t i = 0; i < nlive_cands_; ++i) {
+    const int q = cand_nearest_[i];
+    if (q < 0) {
+      continue;
+    }
+    bool mutual = true;
+    for (std::size_t j = 0; j < nlive_cands_ && mutual; ++j) {
+      mutual = j == i ||
+               dist2(static_cast<std::size_t>(q),
+                     cands_[static_cast<std::size_t>(live_cands_[j])]) >= best2[i];
+    }
+    if (mutual) {
+      continues_[static_cast<std::size_t>(q)] = live_cands_[i];
+    }
+  }
 }
 
-bool Engine::ghost_beside(std::size_t m, std::size_t p, float d2) noexcept {
-  const int k = continued_candidate(p);
+bool Engine::ghost_beside(std::size_t m, std::size_t p, float d2) const noexcept {
+  const int k = continues_[p];
   if (k < 0 || !coexisted(m, static_cast<std::size_t>(k))) {
     return false;
   }

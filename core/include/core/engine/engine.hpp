@@ -313,13 +313,12 @@ class Engine {
   /// Whether marker m was measured while candidate k already had its points: then the
   /// candidate is another point (a ghost beside it), not m reappearing.
   [[nodiscard]] bool coexisted(std::size_t m, std::size_t k) const noexcept;
-  /// The live candidate point p continues (nearest expected position, same source id
-  /// preferred, within half the largest gate), or -1.
-  int continued_candidate(std::size_t p) noexcept;
+  /// Which point continues which live candidate (continues_), before association.
+  void match_live_candidates() noexcept;
   /// Whether point p, at squared distance d2 from m's prediction, is a ghost seen beside m:
   /// it continues a candidate that coexisted with m, by source id or clearly nearer the
   /// candidate than m's prediction.
-  bool ghost_beside(std::size_t m, std::size_t p, float d2) noexcept;
+  [[nodiscard]] bool ghost_beside(std::size_t m, std::size_t p, float d2) const noexcept;
   void identify_from_scratch() noexcept;
   // The search under way: its points' indices in the current frame (-1 lost) and positions.
   void follow_scratch_points() noexcept;
@@ -373,9 +372,13 @@ class Engine {
   int advance_ = 1;
   FixedVector<LabelCorrection, kMaxCorrections> corrections_;
   std::array<std::int16_t, kMaxPoints> point_cand_{};
-  // The live candidate a point continues, looked up when association first needs it (-2:
-  // not looked up this frame, -1: none).
+  // The live candidate a point continues (-1: none), matched before association.
   std::array<std::int16_t, kMaxPoints> continues_{};
+  // The candidates alive at the start of the frame (before association).
+  std::array<std::int16_t, kMaxPoints> live_cands_{};
+  std::size_t nlive_cands_ = 0;
+  // Each live candidate's nearest point this frame (by live_cands_ position), -1: none.
+  std::array<std::int16_t, kMaxPoints> cand_nearest_{};
   AssignmentSolver solver_;
   ScratchIdentifier scratch_;
   FrameCounters counters_{};
