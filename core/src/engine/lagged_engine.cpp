@@ -2,6 +2,16 @@
 
 namespace core::engine {
 
+namespace {
+
+// Weight of the reappearance error j frames back in a gap of `gap` frames: 1 at the
+// reappearance (j = 0), 0 at the measured sample before the gap (j = gap + 1).
+float ramp(std::size_t gap, std::size_t j) noexcept {
+  return static_cast<float>(gap + 1 - j) / static_cast<float>(gap + 1);
+}
+
+}  // namespace
+
 Status LaggedEngine::configure(const MarkerModel& model, const EngineConfig& config,
                                int lag_frames) noexcept {
   if (lag_frames < 0 || lag_frames > kMaxLagFrames) {
@@ -165,8 +175,7 @@ void LaggedEngine::hermite_blend(std::size_t m, std::size_t late, std::size_t ga
   // s: the prediction's first gap frame against the measured start extrapolated one frame.
   const float span = static_cast<float>(gap + 1);
   const auto corrected = [&](std::size_t j) {
-    const float w = static_cast<float>(gap + 1 - j) / span;
-    return Vec3f(ring_[slot_back(late + j)].markers[m].pos_mm + w * err);
+    return Vec3f(ring_[slot_back(late + j)].markers[m].pos_mm + ramp(gap, j) * err);
   };
   const Vec3f v0 = (before - before2) * span;  // per gap span (the curve's unit of time)
   const Vec3f v1 = (data - corrected(1)) * span;
@@ -177,7 +186,7 @@ void LaggedEngine::hermite_blend(std::size_t m, std::size_t late, std::size_t ga
   const float a = e2 / (e2 + kHermiteBlendMm * kHermiteBlendMm + s2);
   for (std::size_t j = 1; j <= gap; ++j) {
     MarkerSample& gs = ring_[slot_back(late + j)].markers[m];
-    const float t = static_cast<float>(gap + 1 - j) / span;
+    const float t = ramp(gap, j);  // the curve's time, 0 at the start, 1 at the reappearance
     const float t2 = t * t;
     const float t3 = t2 * t;
     const Vec3f h = (2.0F * t3 - 3.0F * t2 + 1.0F) * before + (t3 - 2.0F * t2 + t) * v0 +
@@ -254,7 +263,7 @@ void LaggedEngine::close_gaps(std::size_t slot) noexcept {
         for (std::size_t j = 1; j <= gap; ++j) {
           // j frames back from the reappearance; weight of the correction there.
           MarkerSample& gs = ring_[slot_back(late + j)].markers[m];
-          const float w = static_cast<float>(gap + 1 - j) / static_cast<float>(gap + 1);
+          const float w = ramp(gap, j);
           if (gs.state == MarkerState::kPredicted && have_pred) {
             gs.pos_mm += w * err;
           } else if (have_before) {
@@ -273,7 +282,7 @@ void LaggedEngine::close_gaps(std::size_t slot) noexcept {
       for (std::size_t j = 1; j <= span; ++j) {
         MarkerSample& gs = ring_[slot_back(late + j)].markers[m];
         if (gs.state == MarkerState::kPredicted) {
-          gs.pos_mm += (static_cast<float>(span + 1 - j) / static_cast<float>(span + 1)) * err;
+          gs.pos_mm += ramp(span, j) * err;
         }
       }
     } else if (late == 0) {
