@@ -284,6 +284,7 @@ void Engine::step(const PointFrame& in, MarkerFrame& out) noexcept {
     }
   }
   associate(rows_.data(), nrows, true);
+  return_reached_points();
   if (nrows == 0 && model_.has_structure()) {
     // Total loss (nothing was measured in the previous frame): the model's structure labels
     // the cloud; predictions that drifted for a while would only guess.
@@ -372,6 +373,7 @@ void Engine::time_update(int advance) noexcept {
     const float noise = model_.noise_mm;
     const float sigma = std::sqrt(noise * noise + t.own_err_mm * t.own_err_mm);
     t.gate_mm = std::clamp(config_.gate_sigma * sigma, config_.gate_min_mm, config_.gate_max_mm);
+    t.error_gate_mm = t.gate_mm;
     if (t.run < 3 && t.since_meas == advance) {
       // Velocity not known yet: the marker may have moved as far as the fastest motion allows.
       const float reach =
@@ -781,6 +783,43 @@ void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_p
       const auto m = static_cast<std::size_t>(rows[static_cast<std::size_t>(comp_rows_[i])]);
       const auto c = static_cast<std::size_t>(comp_cols_[static_cast<std::size_t>(row_to_col_[i])]);
       assign(m, free_cols_[c], sids_[static_cast<std::size_t>(free_cols_[c])]);
+    }
+  }
+}
+
+void Engine::return_reached_points() noexcept {
+  // The serve's seed 6: RWRB, re-acquired the frame before and hidden again, reached RFIN's
+  // point 120 mm from its last position with its 200 mm young-track reach; RFIN, 115 mm off
+  // its prediction at 50 Hz, had no edge to it and lost its point for 150 frames.
+  const std::size_t n = model_.marker_count;
+  for (std::size_t m = 0; m < n; ++m) {
+    Track& t = tracks_[m];
+    if (t.point < 0 || t.run >= 3 || t.since_meas != advance_) {
+      continue;
+    }
+    const auto p = static_cast<std::size_t>(t.point);
+    const float d = (pts_[p] - t.pred_mm).norm();
+    if (d <= t.error_gate_mm) {
+      continue;
+    }
+    std::size_t owner = n;
+    float best = d;
+    for (std::size_t o = 0; o < n; ++o) {
+      const Track& u = tracks_[o];
+      if (o == m || u.point >= 0 || u.since_meas != advance_ ||
+          (u.state != TrackState::kAvailable && u.state != TrackState::kBlending)) {
+        continue;
+      }
+      const float du = (pts_[p] - u.pred_mm).norm();
+      if (du < best) {
+        best = du;
+        owner = o;
+      }
+    }
+    if (owner < n) {
+      t.point = -1;
+      tracks_[owner].point = static_cast<int>(p);
+      owner_[p] = static_cast<std::int16_t>(owner);
     }
   }
 }

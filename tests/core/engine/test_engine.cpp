@@ -969,6 +969,43 @@ TEST_CASE("a point seen beside a marker is not that marker when the marker hides
   }
 }
 
+TEST_CASE("a young track's reach does not take the point of a marker that moved past its gate",
+          "[engine][association]") {
+  // A moves steadily (a long track, a small gate); B appears for one frame (velocity unknown:
+  // its gate is the reach of the fastest motion, 100 mm at 200 Hz) and hides again just as A
+  // jumps 30 mm past its prediction (outside A's gate: A has no edge to its own point), 45 mm
+  // from B. The point is nearer A's prediction than B's: it is A's.
+  core::engine::MarkerModel model;
+  REQUIRE(model.add_marker("A") == core::Status::kOk);
+  REQUIRE(model.add_marker("B") == core::Status::kOk);
+  model.noise_mm = 0.3F;
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(2);
+  fb.ids.assign(2, 0);  // anonymous: no source id carries A across the jump
+  fb.hidden[1] = true;
+  Vec3f a(0, 0, 1000);
+  const Vec3f step(2, 0, 0);
+  for (int k = 0; k < 20; ++k) {
+    r.step(fb, {a, Vec3f::Zero()});
+    REQUIRE(r.correct(0));
+    a += step;
+  }
+  const Vec3f jumped = a + Vec3f(30, 0, 0);
+  const Vec3f b = jumped + Vec3f(0, 45, 0);
+  fb.hidden[1] = false;
+  r.step(fb, {a, b});
+  REQUIRE(r.correct(0));
+  REQUIRE(r.correct(1));
+  a += step;
+  fb.hidden[1] = true;
+  r.step(fb, {jumped, b});
+  REQUIRE((jumped - r.engine->predicted_mm(0)).norm() > r.engine->gate_mm(0));
+  CHECK(r.correct(0));
+  CHECK(r.engine->assigned_point(1) < 0);
+  CHECK(r.out.markers[1].state == MarkerState::kPredicted);
+}
+
 TEST_CASE("a hidden marker's neighbour fit is pulled back to its same-segment distances",
           "[engine][predict]") {
   // Thigh markers A0..A4 stay put; the shank (B0..B2 and the skin marker S) swings about the

@@ -139,7 +139,7 @@ TEST_CASE("sim on a 50 Hz tennis serve (fast arm, low rate) with the default fau
   CHECK(r.long_swaps <= 1);
 }
 
-TEST_CASE("tennis serve: a wrist bar's mirror and a lost toe taking the heel's point",
+TEST_CASE("tennis serve: a wrist bar's mirror, a lost toe taking the heel's point, a young reach",
           "[sim][real]") {
   const char* serve = "kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d";
   {
@@ -155,8 +155,11 @@ TEST_CASE("tennis serve: a wrist bar's mirror and a lost toe taking the heel's p
     // Seed 6: the whole left foot hidden, LHEE loses its point for one frame (it moved past
     // its gate) and the search gives it to LTOE, hidden for 56 frames, for the rest of the
     // trial, unless the marker measured the frame before takes it: 98.04 % (95.84 % without).
+    // Then RWRB, re-acquired one frame before and hidden again, reached RFIN's point with its
+    // young-track reach while RFIN had moved 115 mm past its prediction; the point goes back
+    // to the marker that predicted it nearer: 99.75 % (98.18 % without).
     const engine::SimResult r = simulate(serve, engine::FaultProfile{}, 0, 0, 0, /*seed=*/6).result;
-    CHECK(r.accuracy >= 0.975);
+    CHECK(r.accuracy >= 0.995);
   }
 }
 

@@ -233,6 +233,7 @@ class Engine {
     float pred_err_mm = 0.0F;
     float own_err_mm = 0.0F;
     float gate_mm = 0.0F;
+    float error_gate_mm = 0.0F;  // the gate from the prediction's error alone (no young reach)
     float innov_ms_mm2 = 0.0F;  // running mean square of 1-frame innovations (gating)
     float tol_scale = 1.0F;
     int since_acquired = 0;  // frames since the last (re)acquisition after a gap
@@ -310,6 +311,9 @@ class Engine {
   void handle_leftovers() noexcept;
   void identify_candidates() noexcept;
   void note_continued_candidate(std::size_t k) noexcept;
+  /// After pass 1: a point a young track reached only by its velocity-unknown reach goes to a
+  /// marker measured in the previous frame that lost its point and predicted it nearer.
+  void return_reached_points() noexcept;
   /// Whether marker m was measured while candidate k already had its points: then the
   /// candidate is another point (a ghost beside it), not m reappearing.
   [[nodiscard]] bool coexisted(std::size_t m, std::size_t k) const noexcept;
