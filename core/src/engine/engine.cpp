@@ -306,6 +306,7 @@ void Engine::step(const PointFrame& in, MarkerFrame& out) noexcept {
     }
   }
   associate(rows_.data(), nrows, true);
+  hand_to_hidden_neighbour();
   repair_swaps();
   repair_mirrors();
   check_consistency();
@@ -820,6 +821,48 @@ void Engine::return_reached_points() noexcept {
       t.point = -1;
       tracks_[owner].point = static_cast<int>(p);
       owner_[p] = static_cast<std::int16_t>(owner);
+    }
+  }
+}
+
+void Engine::hand_to_hidden_neighbour() noexcept {
+  // Pass 2 gives a point in a hidden marker's (wide) gate to it; a constraint neighbour not
+  // measured now, lost or never seen (no prediction, so not in pass 2), may be the marker
+  // there. The serve's seed 3: LWRA reappeared after 10 s and LWRB, hidden, took its point
+  // 93 mm from its own position (breaking 1 of its 3 loose distances: the consistency rule
+  // kept it) for the next 135 frames. Judged without each other (their bar distance would
+  // speak for the holder): the neighbour must break none of at least two distances, the
+  // holder at least one, and the neighbour's mean squared normalised residual be lower.
+  if (!model_.has_structure()) {
+    return;
+  }
+  const std::size_t n = model_.marker_count;
+  for (std::size_t m = 0; m < n; ++m) {
+    Track& t = tracks_[m];
+    if (t.point < 0 || t.since_meas <= advance_) {
+      continue;  // not re-acquired this frame
+    }
+    const auto p = static_cast<std::size_t>(t.point);
+    for (const Neighbor& nb : adj_[m]) {
+      const std::size_t u = nb.other;
+      if (tracks_[u].point >= 0) {
+        continue;
+      }
+      int cm = 0;
+      int bm = 0;
+      const float rm = pair_misfit(m, pts_[p], u, &cm, &bm);
+      if (bm == 0 || cm == 0) {
+        break;  // m's own distances fit: keep it
+      }
+      int cu = 0;
+      int bu = 0;
+      const float ru = pair_misfit(u, pts_[p], m, &cu, &bu);
+      if (cu >= 2 && bu == 0 && ru * static_cast<float>(cm) < rm * static_cast<float>(cu)) {
+        t.point = -1;
+        tracks_[u].point = static_cast<int>(p);
+        owner_[p] = static_cast<std::int16_t>(u);
+        break;
+      }
     }
   }
 }
@@ -1433,9 +1476,8 @@ void Engine::match_live_candidates() noexcept {
     }
     bool mutual = true;
     for (std::size_t j = 0; j < nlive_cands_ && mutual; ++j) {
-      mutual = j == i ||
-               dist2(static_cast<std::size_t>(q),
-                     cands_[static_cast<std::size_t>(live_cands_[j])]) >= best2[i];
+      mutual = j == i || dist2(static_cast<std::size_t>(q),
+                               cands_[static_cast<std::size_t>(live_cands_[j])]) >= best2[i];
     }
     if (mutual) {
       continues_[static_cast<std::size_t>(q)] = live_cands_[i];

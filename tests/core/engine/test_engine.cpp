@@ -918,8 +918,7 @@ TEST_CASE("a point seen beside a marker is not that marker when the marker hides
     r.step(fb, pos);
     INFO("frame " << k << " with S hidden");
     if (k == 0) {
-      REQUIRE(((reflection - r.engine->predicted_mm(4)).norm() < r.engine->gate_mm(4)) ==
-              in_gate);
+      REQUIRE(((reflection - r.engine->predicted_mm(4)).norm() < r.engine->gate_mm(4)) == in_gate);
     }
     CHECK(r.engine->assigned_point(4) < 0);
     CHECK(r.out.markers[4].state == MarkerState::kPredicted);
@@ -1004,6 +1003,57 @@ TEST_CASE("a young track's reach does not take the point of a marker that moved 
   CHECK(r.correct(0));
   CHECK(r.engine->assigned_point(1) < 0);
   CHECK(r.out.markers[1].state == MarkerState::kPredicted);
+}
+
+TEST_CASE("a point a hidden marker took that fits its never-seen neighbour goes to that one",
+          "[engine][association]") {
+  // Three anchors; Q with loose distances to them (std 8 mm), P 60 mm from Q with tight ones
+  // (a bar). P is never seen until Q has been hidden for 1 s (Q's gate is then 100 mm); P's
+  // point appears in Q's gate and pass 2 gives it to Q, which breaks only its distance to A0
+  // (60 mm too long): the consistency rule keeps it. Judged without each other, P's
+  // distances fit exactly: the point is P's.
+  core::engine::MarkerModel model;
+  for (const char* nm : {"A0", "A1", "A2", "Q", "P"}) {
+    REQUIRE(model.add_marker(nm) == core::Status::kOk);
+  }
+  model.noise_mm = 0.3F;
+  const Vec3f o(0, 0, 1000);
+  const std::vector<Vec3f> pos = {o + Vec3f(-100, 0, 0), o + Vec3f(0, 90, 0), o + Vec3f(0, 0, 120),
+                                  o, o + Vec3f(60, 0, 0)};
+  for (MarkerIndex i = 0; i < 3; ++i) {
+    for (MarkerIndex j = i + 1; j < 3; ++j) {
+      REQUIRE(model.add_constraint(i, j, (pos[i] - pos[j]).norm(), 0.5F) == core::Status::kOk);
+    }
+    REQUIRE(model.add_constraint(i, 3, (pos[i] - pos[3]).norm(), 8.0F) == core::Status::kOk);
+    REQUIRE(model.add_constraint(i, 4, (pos[i] - pos[4]).norm(), 1.0F) == core::Status::kOk);
+  }
+  REQUIRE(model.add_constraint(3, 4, 60.0F, 1.0F) == core::Status::kOk);
+  model.extent_mm = 300.0F;
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(5);
+  fb.ids.assign(5, 0);
+  fb.hidden[4] = true;
+  for (int k = 0; k < 30; ++k) {
+    r.step(fb, pos);
+  }
+  for (std::size_t m = 0; m < 4; ++m) {
+    REQUIRE(r.correct(m));
+  }
+  fb.hidden[3] = true;
+  for (int k = 0; k < 200; ++k) {
+    r.step(fb, pos);
+  }
+  fb.hidden[4] = false;
+  for (int k = 0; k < 10; ++k) {
+    r.step(fb, pos);
+    INFO("frame " << k << " after P appeared");
+    if (k == 0) {
+      REQUIRE((pos[4] - r.engine->predicted_mm(3)).norm() < r.engine->gate_mm(3));
+    }
+    CHECK(r.correct(4));
+    CHECK(r.engine->assigned_point(3) < 0);
+  }
 }
 
 TEST_CASE("a hidden marker's neighbour fit is pulled back to its same-segment distances",

@@ -177,6 +177,29 @@ TEST_CASE("tennis serve: a reflection seen beside a marker does not become it wh
   }
 }
 
+TEST_CASE("a point a hidden marker took that fits a lost neighbour goes to the neighbour",
+          "[sim][real]") {
+  // Pass 2 gives a reappearing marker's point to a hidden neighbour whose wide gate reaches it
+  // and whose loose distances break only one: the serve's wrist bars (seed 12: 99.84 %, no
+  // swap > 10 frames; 99.47 % and 4 without), the walk's seed 4 (99.87 %; 99.76 % without).
+  {
+    const engine::SimResult r =
+        simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
+                 engine::FaultProfile{}, 0, 0, 0, /*seed=*/12)
+            .result;
+    CHECK(r.accuracy >= 0.997);
+    CHECK(r.long_swaps == 0);
+  }
+  {
+    const engine::SimResult r = simulate(
+                                    "opensim-org+opensim-models/Pipelines/Gait10dof18musc/"
+                                    "ExperimentalData/subject01_walk.trc",
+                                    engine::FaultProfile{}, 0, 0, 0, /*seed=*/4)
+                                    .result;
+    CHECK(r.accuracy >= 0.9982);
+  }
+}
+
 TEST_CASE("identification from scratch with a model learned from another part of the trial",
           "[sim][real][scratch]") {
   // Model from the first half, engine started cold on the second half: every visible marker

@@ -234,7 +234,7 @@ class Engine {
     float own_err_mm = 0.0F;
     float gate_mm = 0.0F;
     float error_gate_mm = 0.0F;  // the gate from the prediction's error alone (no young reach)
-    float innov_ms_mm2 = 0.0F;  // running mean square of 1-frame innovations (gating)
+    float innov_ms_mm2 = 0.0F;   // running mean square of 1-frame innovations (gating)
     float tol_scale = 1.0F;
     int since_acquired = 0;  // frames since the last (re)acquisition after a gap
     int run = 0;             // consecutive measured frames (velocity known after 3)
@@ -314,6 +314,9 @@ class Engine {
   /// After pass 1: a point a young track reached only by its velocity-unknown reach goes to a
   /// marker measured in the previous frame that lost its point and predicted it nearer.
   void return_reached_points() noexcept;
+  /// A marker re-acquired this frame whose point fits a hidden constraint neighbour's
+  /// distances (judged without each other) and breaks its own hands the point over.
+  void hand_to_hidden_neighbour() noexcept;
   /// Whether marker m was measured while candidate k already had its points: then the
   /// candidate is another point (a ghost beside it), not m reappearing.
   [[nodiscard]] bool coexisted(std::size_t m, std::size_t k) const noexcept;
