@@ -84,6 +84,41 @@ EngineConfig config200() {
   return c;
 }
 
+// Four anchors on the axes around a skin marker S (index 4) at `base`: tight distances among
+// the anchors, 50 mm with a spread of `s_std_mm` from each to S. With `unseen`, a sixth marker
+// U that is never shown, 450 mm from A0 (so that a spare point near S is a candidate, not an
+// excess point, and U cannot take it).
+struct AxisSkin {
+  core::engine::MarkerModel model;
+  Vec3f base = Vec3f(0, 0, 1000);
+  std::vector<Vec3f> anchors;
+};
+
+AxisSkin axis_skin(float s_std_mm, bool unseen) {
+  AxisSkin sc;
+  for (const char* n : {"A0", "A1", "A2", "A3", "S"}) {
+    REQUIRE(sc.model.add_marker(n) == core::Status::kOk);
+  }
+  if (unseen) {
+    REQUIRE(sc.model.add_marker("U") == core::Status::kOk);
+  }
+  sc.model.noise_mm = 0.3F;
+  sc.anchors = {sc.base + Vec3f(50, 0, 0), sc.base + Vec3f(0, 50, 0), sc.base + Vec3f(0, 0, 50),
+                sc.base + Vec3f(0, 0, -50)};
+  for (MarkerIndex i = 0; i < 4; ++i) {
+    for (MarkerIndex j = i + 1; j < 4; ++j) {
+      REQUIRE(sc.model.add_constraint(i, j, (sc.anchors[i] - sc.anchors[j]).norm(), 0.5F) ==
+              core::Status::kOk);
+    }
+    REQUIRE(sc.model.add_constraint(i, 4, 50.0F, s_std_mm) == core::Status::kOk);
+  }
+  if (unseen) {
+    REQUIRE(sc.model.add_constraint(0, 5, 450.0F, 1.0F) == core::Status::kOk);
+  }
+  sc.model.extent_mm = unseen ? 600.0F : 300.0F;
+  return sc;
+}
+
 struct Run {
   std::unique_ptr<Engine> engine = std::make_unique<Engine>();
   core::MarkerFrame out;
@@ -805,22 +840,10 @@ TEST_CASE("a briefly hidden marker that reappears stretched is identified near i
   // outside its gate, and the distance to A0 breaks the model's tolerance (the structured
   // search needs every constraint), the other three fit. Exactly one hidden marker can reach
   // it, so it is S. A point that breaks two constraints (a reflection off to the side) is not.
-  core::engine::MarkerModel model;
-  for (const char* n : {"A0", "A1", "A2", "A3", "S"}) {
-    REQUIRE(model.add_marker(n) == core::Status::kOk);
-  }
-  model.noise_mm = 0.3F;
-  const Vec3f base(0, 0, 1000);
-  const std::vector<Vec3f> anchors = {base + Vec3f(50, 0, 0), base + Vec3f(0, 50, 0),
-                                      base + Vec3f(0, 0, 50), base + Vec3f(0, 0, -50)};
-  for (MarkerIndex i = 0; i < 4; ++i) {
-    for (MarkerIndex j = i + 1; j < 4; ++j) {
-      REQUIRE(model.add_constraint(i, j, (anchors[i] - anchors[j]).norm(), 0.5F) ==
-              core::Status::kOk);
-    }
-    REQUIRE(model.add_constraint(i, 4, 50.0F, 2.0F) == core::Status::kOk);
-  }
-  model.extent_mm = 300.0F;
+  const AxisSkin sc = axis_skin(2.0F, false);
+  const core::engine::MarkerModel& model = sc.model;
+  const Vec3f& base = sc.base;
+  const std::vector<Vec3f>& anchors = sc.anchors;
   Run r;
   REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
   FrameBuilder fb(5);
@@ -861,29 +884,15 @@ TEST_CASE("a briefly hidden marker that reappears stretched is identified near i
 
 TEST_CASE("a point seen beside a marker is not that marker when the marker hides",
           "[engine][ghosts][candidates]") {
-  // A loose skin marker S (8 mm spread to each of four anchors) and a marker U never seen (so
-  // a spare point is a candidate, not rejected at once as an excess point; U's distance to A0
-  // keeps it from taking one near S). A reflection R
-  // beside S is there while S is measured; then S is hidden. R fits S's distances, in S's
-  // gate (association would take it) or just outside (the candidate search would), but it
-  // was a separate point beside S: it is a ghost, not S reappearing.
-  core::engine::MarkerModel model;
-  for (const char* n : {"A0", "A1", "A2", "A3", "S", "U"}) {
-    REQUIRE(model.add_marker(n) == core::Status::kOk);
-  }
-  model.noise_mm = 0.3F;
-  const Vec3f base(0, 0, 1000);
-  const std::vector<Vec3f> anchors = {base + Vec3f(50, 0, 0), base + Vec3f(0, 50, 0),
-                                      base + Vec3f(0, 0, 50), base + Vec3f(0, 0, -50)};
-  for (MarkerIndex i = 0; i < 4; ++i) {
-    for (MarkerIndex j = i + 1; j < 4; ++j) {
-      REQUIRE(model.add_constraint(i, j, (anchors[i] - anchors[j]).norm(), 0.5F) ==
-              core::Status::kOk);
-    }
-    REQUIRE(model.add_constraint(i, 4, 50.0F, 8.0F) == core::Status::kOk);
-  }
-  REQUIRE(model.add_constraint(0, 5, 450.0F, 1.0F) == core::Status::kOk);
-  model.extent_mm = 600.0F;
+  // A loose skin marker S (8 mm spread to each of four anchors) and a marker U never seen
+  // (see axis_skin). A reflection R beside S is there while S is measured; then S is hidden.
+  // R fits S's distances, in S's gate (association would take it) or just outside (the
+  // candidate search would), but it was a separate point beside S: it is a ghost, not S
+  // reappearing.
+  const AxisSkin sc = axis_skin(8.0F, true);
+  const core::engine::MarkerModel& model = sc.model;
+  const Vec3f& base = sc.base;
+  const std::vector<Vec3f>& anchors = sc.anchors;
   const bool with_ids = GENERATE(false, true);
   INFO((with_ids ? "source ids" : "anonymous points"));
   Run r;
