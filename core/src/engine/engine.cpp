@@ -843,16 +843,17 @@ void Engine::hand_to_hidden_neighbour() noexcept {
       continue;  // not re-acquired this frame
     }
     const auto p = static_cast<std::size_t>(t.point);
+    // m's measured neighbours only: the hidden ones below are not among them.
+    int cm = 0;
+    int bm = 0;
+    const float rm = pair_misfit(m, pts_[p], n, &cm, &bm);
+    if (bm == 0) {
+      continue;  // m's own distances fit (or none is measured): keep it
+    }
     for (const Neighbor& nb : adj_[m]) {
       const std::size_t u = nb.other;
       if (tracks_[u].point >= 0) {
         continue;
-      }
-      int cm = 0;
-      int bm = 0;
-      const float rm = pair_misfit(m, pts_[p], u, &cm, &bm);
-      if (bm == 0 || cm == 0) {
-        break;  // m's own distances fit: keep it
       }
       int cu = 0;
       int bu = 0;
@@ -1301,11 +1302,7 @@ void Engine::handle_leftovers() noexcept {
       if (!c.alive || c.point >= 0) {
         continue;
       }
-      const Vec3f expect = c.pos_mm + c.vel_mm_per_frame * static_cast<float>(advance_);
-      float d = (pts_[p] - expect).norm();
-      if (sids_[p] != 0 && sids_[p] == c.source_id) {
-        d *= 0.25F;
-      }
+      const float d = continuation_mm(p, c);
       if (d < best_d) {
         best_d = d;
         best = k;
@@ -1404,7 +1401,6 @@ void Engine::note_continued_candidate(std::size_t k) noexcept {
   // took its point in pass 2: then the candidate's earlier frames were that marker's (the lag
   // buffer labels them back). The same continuation test as for a candidate's own point.
   const Candidate& c = cands_[k];
-  const Vec3f expect = c.pos_mm + c.vel_mm_per_frame * static_cast<float>(advance_);
   for (std::size_t m = 0; m < model_.marker_count; ++m) {
     const Track& t = tracks_[m];
     const bool reacquired =
@@ -1413,12 +1409,7 @@ void Engine::note_continued_candidate(std::size_t k) noexcept {
     if (!reacquired) {
       continue;
     }
-    const auto p = static_cast<std::size_t>(t.point);
-    float d = (pts_[p] - expect).norm();
-    if (sids_[p] != 0 && sids_[p] == c.source_id) {
-      d *= 0.25F;
-    }
-    if (d < 0.5F * config_.gate_max_mm) {
+    if (continuation_mm(static_cast<std::size_t>(t.point), c) < 0.5F * config_.gate_max_mm) {
       push_late(m, k, c.age);
       return;
     }
@@ -1433,41 +1424,38 @@ bool Engine::coexisted(std::size_t m, std::size_t k) const noexcept {
          last_frame_number_ - t.fit_frame <= static_cast<std::uint64_t>(cands_[k].span);
 }
 
+Vec3f Engine::candidate_expect(const Candidate& c) const noexcept {
+  return c.pos_mm + c.vel_mm_per_frame * static_cast<float>(advance_);
+}
+
+float Engine::continuation_mm(std::size_t q, const Candidate& c) const noexcept {
+  const float d = (pts_[q] - candidate_expect(c)).norm();
+  return sids_[q] != 0 && sids_[q] == c.source_id ? 0.25F * d : d;
+}
+
 void Engine::match_live_candidates() noexcept {
-  // Point p continues live candidate k when each is the other's nearest (squared distance to
-  // the expected position, a shared source id counting as four times nearer, as in
-  // handle_leftovers) within half the largest gate: the real marker beside a ghost is often
-  // as near the ghost's expected position as the ghost's own point. O(C P + C^2).
+  // Point p continues live candidate k when each is the other's nearest (continuation_mm, as
+  // in handle_leftovers) within half the largest gate: the real marker beside a ghost is
+  // often as near the ghost's expected position as the ghost's own point. O(C P + C^2).
   for (std::size_t p = 0; p < npts_; ++p) {
     continues_[p] = -1;
   }
-  if (nlive_cands_ == 0) {
-    return;
-  }
-  const float reach = 0.5F * config_.gate_max_mm;
-  const auto dist2 = [this](std::size_t q, const Candidate& c) {
-    const Vec3f expect = c.pos_mm + c.vel_mm_per_frame * static_cast<float>(advance_);
-    const float d2 = (pts_[q] - expect).squaredNorm();
-    return sids_[q] != 0 && sids_[q] == c.source_id ? 0.0625F * d2 : d2;
-  };
-  std::array<float, kMaxPoints> best2{};
+  std::array<float, kMaxPoints> best{};
   for (std::size_t i = 0; i < nlive_cands_; ++i) {
     const Candidate& c = cands_[static_cast<std::size_t>(live_cands_[i])];
     cand_nearest_[i] = -1;
     if (c.span < advance_) {
       continue;  // no marker measured since it appeared (every sight is >= advance_ ago)
     }
-    int nearest = -1;
-    float nd2 = reach * reach;
+    float nd = 0.5F * config_.gate_max_mm;
     for (std::size_t q = 0; q < npts_; ++q) {
-      const float d2 = owner_[q] != -2 ? dist2(q, c) : 1.0e30F;
-      if (d2 < nd2) {
-        nd2 = d2;
-        nearest = static_cast<int>(q);
+      const float d = owner_[q] != -2 ? continuation_mm(q, c) : 1.0e30F;
+      if (d < nd) {
+        nd = d;
+        cand_nearest_[i] = static_cast<std::int16_t>(q);
       }
     }
-    cand_nearest_[i] = static_cast<std::int16_t>(nearest);
-    best2[i] = nd2;
+    best[i] = nd;
   }
   for (std::size_t i = 0; i < nlive_cands_; ++i) {
     const int q = cand_nearest_[i];
@@ -1476,8 +1464,9 @@ void Engine::match_live_candidates() noexcept {
     }
     bool mutual = true;
     for (std::size_t j = 0; j < nlive_cands_ && mutual; ++j) {
-      mutual = j == i || dist2(static_cast<std::size_t>(q),
-                               cands_[static_cast<std::size_t>(live_cands_[j])]) >= best2[i];
+      mutual =
+          j == i || continuation_mm(static_cast<std::size_t>(q),
+                                    cands_[static_cast<std::size_t>(live_cands_[j])]) >= best[i];
     }
     if (mutual) {
       continues_[static_cast<std::size_t>(q)] = live_cands_[i];
@@ -1494,8 +1483,7 @@ bool Engine::ghost_beside(std::size_t m, std::size_t p, float d2) const noexcept
   if (sids_[p] != 0 && sids_[p] == c.source_id) {
     return true;
   }
-  const Vec3f expect = c.pos_mm + c.vel_mm_per_frame * static_cast<float>(advance_);
-  return 4.0F * (pts_[p] - expect).squaredNorm() < d2;
+  return 4.0F * (pts_[p] - candidate_expect(c)).squaredNorm() < d2;
 }
 
 void Engine::push_late(std::size_t m, std::size_t candidate, int frames_back) noexcept {
@@ -1558,17 +1546,18 @@ void Engine::identify_candidates() noexcept {
           continue;
         }
         const Track& t = tracks_[m];
-        const Vec3f& cp = cpos[static_cast<std::size_t>(pom[m])];
-        if (coexisted(m, static_cast<std::size_t>(cidx[static_cast<std::size_t>(pom[m])]))) {
+        const auto ci = static_cast<std::size_t>(pom[m]);
+        const auto k = static_cast<std::size_t>(cidx[ci]);
+        const Vec3f& cp = cpos[ci];
+        if (coexisted(m, k)) {
           continue;  // seen beside the marker: a ghost (tennis serve seed 5, RSHO)
         }
         if (t.src != PredictionSource::kNone &&
             (cp - t.pred_mm).norm() > kCandidatePredGates * t.gate_mm) {
           continue;  // fits the distances but not where the marker can be: a ghost near a mate
         }
-        taken[static_cast<std::size_t>(pom[m])] = 1;
-        const auto ci = static_cast<std::size_t>(pom[m]);
-        take(just_lost_owner(m, static_cast<std::size_t>(cidx[ci]), cp, pom.data()), ci);
+        taken[ci] = 1;
+        take(just_lost_owner(m, k, cp, pom.data()), ci);
       }
     }
   }

@@ -320,6 +320,11 @@ class Engine {
   /// Whether marker m was measured while candidate k already had its points: then the
   /// candidate is another point (a ghost beside it), not m reappearing.
   [[nodiscard]] bool coexisted(std::size_t m, std::size_t k) const noexcept;
+  /// Where candidate c's next point is expected (its last point plus its velocity).
+  [[nodiscard]] Vec3f candidate_expect(const Candidate& c) const noexcept;
+  /// How far point q is from continuing candidate c: the distance to its expected position,
+  /// a shared source id counting as four times nearer.
+  [[nodiscard]] float continuation_mm(std::size_t q, const Candidate& c) const noexcept;
   /// Which point continues which live candidate (continues_), before association.
   void match_live_candidates() noexcept;
   /// Whether point p, at squared distance d2 from m's prediction, is a ghost seen beside m:
