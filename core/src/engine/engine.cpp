@@ -791,7 +791,7 @@ void Engine::associate(const std::int16_t* rows, std::size_t nrows, bool /*use_p
 void Engine::return_reached_points() noexcept {
   // The serve's seed 6: RWRB, re-acquired the frame before and hidden again, reached RFIN's
   // point 120 mm from its last position with its 200 mm young-track reach; RFIN, 115 mm off
-  // its prediction at 50 Hz, had no edge to it and lost its point for 150 frames.
+  // its prediction at 50 Hz, had no edge to it and lost its point for 200 frames.
   const std::size_t n = model_.marker_count;
   for (std::size_t m = 0; m < n; ++m) {
     Track& t = tracks_[m];
