@@ -841,15 +841,12 @@ TEST_CASE("a briefly hidden marker that reappears stretched is identified near i
   // search needs every constraint), the other three fit. Exactly one hidden marker can reach
   // it, so it is S. A point that breaks two constraints (a reflection off to the side) is not.
   const AxisSkin sc = axis_skin(2.0F, false);
-  const core::engine::MarkerModel& model = sc.model;
-  const Vec3f& base = sc.base;
-  const std::vector<Vec3f>& anchors = sc.anchors;
   Run r;
-  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  REQUIRE(r.engine->configure(sc.model, config200()) == core::Status::kOk);
   FrameBuilder fb(5);
   fb.ids.assign(5, 0);  // anonymous: geometry only
-  std::vector<Vec3f> pos = anchors;
-  pos.push_back(base);
+  std::vector<Vec3f> pos = sc.anchors;
+  pos.push_back(sc.base);
   for (int k = 0; k < 40; ++k) {
     r.step(fb, pos);
     REQUIRE(r.correct(4));
@@ -858,10 +855,10 @@ TEST_CASE("a briefly hidden marker that reappears stretched is identified near i
   for (int k = 0; k < 3; ++k) {
     r.step(fb, pos);
   }
-  const Vec3f last = base;
+  const Vec3f last = sc.base;
   SECTION("the marker itself, one constraint stretched: labeled from its first frame back") {
     fb.hidden[4] = false;
-    pos[4] = base + Vec3f(-12, 0, 0);  // d(A0) 62 mm: e ~ 1.6; d(A1..A3) +1.4 mm
+    pos[4] = sc.base + Vec3f(-12, 0, 0);  // d(A0) 62 mm: e ~ 1.6; d(A1..A3) +1.4 mm
     for (int k = 0; k < 10; ++k) {
       r.step(fb, pos);
       INFO("frame after reappearance " << k);
@@ -890,28 +887,25 @@ TEST_CASE("a point seen beside a marker is not that marker when the marker hides
   // candidate search would), but it was a separate point beside S: it is a ghost, not S
   // reappearing.
   const AxisSkin sc = axis_skin(8.0F, true);
-  const core::engine::MarkerModel& model = sc.model;
-  const Vec3f& base = sc.base;
-  const std::vector<Vec3f>& anchors = sc.anchors;
   const bool with_ids = GENERATE(false, true);
   INFO((with_ids ? "source ids" : "anonymous points"));
   Run r;
-  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  REQUIRE(r.engine->configure(sc.model, config200()) == core::Status::kOk);
   FrameBuilder fb(6);
   fb.hidden[5] = true;
   if (!with_ids) {
     fb.ids.assign(6, 0);
   }
-  std::vector<Vec3f> pos = anchors;
-  pos.push_back(base);
-  pos.push_back(base + Vec3f(500, 0, 0));
+  std::vector<Vec3f> pos = sc.anchors;
+  pos.push_back(sc.base);
+  pos.push_back(sc.base + Vec3f(500, 0, 0));
   for (int k = 0; k < 30; ++k) {
     r.step(fb, pos);
     REQUIRE(r.correct(4));
   }
   const bool in_gate = GENERATE(true, false);
   INFO((in_gate ? "reflection in the gate" : "reflection outside the gate"));
-  const Vec3f reflection = base + (in_gate ? Vec3f(0, 3.0F, 0) : Vec3f(-15, 5, 0));
+  const Vec3f reflection = sc.base + (in_gate ? Vec3f(0, 3.0F, 0) : Vec3f(-15, 5, 0));
   fb.ghosts = {reflection};
   if (with_ids) {
     fb.ghost_ids = {90};
@@ -945,7 +939,7 @@ TEST_CASE("a point seen beside a marker is not that marker when the marker hides
       // Only the reflection's own point continues the reflection's track: S's point is not
       // a ghost for being near it (the serve's racket arm moves 100 mm past its prediction).
       fb.hidden[4] = false;
-      pos[4] = base + Vec3f(-12, 0, 0);
+      pos[4] = sc.base + Vec3f(-12, 0, 0);
       for (int k = 0; k < 10; ++k) {
         r.step(fb, pos);
         INFO("frame " << k << " after S reappeared");
@@ -964,7 +958,7 @@ TEST_CASE("a point seen beside a marker is not that marker when the marker hides
       fb.ghosts.clear();
       fb.hidden[4] = false;
       fb.ids[4] = 77;
-      pos[4] = base + Vec3f(-12, 0, 0);
+      pos[4] = sc.base + Vec3f(-12, 0, 0);
       for (int k = 0; k < 5; ++k) {
         r.step(fb, pos);
         INFO("frame " << k << " after S reappeared");
