@@ -979,9 +979,11 @@ void Engine::check_consistency() noexcept {
     // A provisional marker must also fit its constraints well on average: a reflection that
     // follows the hidden marker at a few centimetres breaks few constraints but fits all of
     // them worse than the marker itself.
-    const auto strict_fails = [this](float bad, int checked, float r2) {
-      return (bad >= 1.0F && 2.0F * bad >= static_cast<float>(checked)) ||
-             r2 > config_.provisional_max_r2;
+    const auto breaks_half = [](float bad, int checked) {
+      return bad >= 1.0F && 2.0F * bad >= static_cast<float>(checked);
+    };
+    const auto strict_fails = [this, &breaks_half](float bad, int checked, float r2) {
+      return breaks_half(bad, checked) || r2 > config_.provisional_max_r2;
     };
     int checked = 0;
     float r2 = 0.0F;
@@ -991,8 +993,17 @@ void Engine::check_consistency() noexcept {
     // the recent-distance test (a swap the lenient rule let through must not vouch for itself).
     t.clean = !strict_fail;
     t.unfit = strict_fail;
+    // A provisional marker that continues its own track (measured the frame before, the point
+    // inside the gate of its prediction's error alone) is not a re-acquisition through a wide
+    // gate: a reflection, 10 mm or more off, lies outside that gate. Its mean residual is the
+    // pose's, not a reflection's offset (the serve's CLAV and RHEE: every tight distance
+    // stretched by the trunk's bend or the push-off, dropped for 3 to 27 frames), so only
+    // its broken distances count. A swap onto a neighbour's point still breaks half of them.
+    const bool continuing = t.since_meas == advance_ && (pts_[p] - t.pred_mm).squaredNorm() <=
+                                                            t.error_gate_mm * t.error_gate_mm;
+    const bool provisional_fail = continuing ? breaks_half(bad, checked) : strict_fail;
     const bool model_fail =
-        provisional ? strict_fail : bad >= 2.0F && 2.0F * bad > static_cast<float>(checked);
+        provisional ? provisional_fail : bad >= 2.0F && 2.0F * bad > static_cast<float>(checked);
     bool drop = model_fail;
     if (model_fail) {
       // Second chance: the distances of the marker's last trusted sight (a pose near the end

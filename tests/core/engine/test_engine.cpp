@@ -833,6 +833,64 @@ TEST_CASE("a reappearing marker is judged by the distances of its last trusted s
   }
 }
 
+TEST_CASE("a re-acquired marker followed frame by frame is judged by its broken distances",
+          "[engine][consistency]") {
+  // S (2 mm spread to each of four anchors: tolerance 7.6 mm, all tight) is hidden, reappears
+  // where it was and is followed from there. While it is provisional (re-acquired less than
+  // 20 frames ago) it drifts 16 mm away from A0: d(A0) breaks by twice its tolerance, d(A1),
+  // d(A2), d(A3) fit (e ~ 0.3). Mean squared residual ~ 1.2: more than a re-acquisition
+  // through a wide gate may have (0.5), more than the distances of its last trusted sight
+  // excuse (1.0). The point continues S's own track inside its prediction's error gate: kept.
+  const AxisSkin sc = axis_skin(2.0F, false);
+  Run r;
+  REQUIRE(r.engine->configure(sc.model, config200()) == core::Status::kOk);
+  FrameBuilder fb(5);
+  fb.ids.assign(5, 0);  // anonymous: geometry only
+  std::vector<Vec3f> pos = sc.anchors;
+  pos.push_back(sc.base);
+  for (int k = 0; k < 40; ++k) {
+    r.step(fb, pos);
+    REQUIRE(r.correct(4));
+  }
+  fb.hidden[4] = true;
+  for (int k = 0; k < 3; ++k) {
+    r.step(fb, pos);
+  }
+  fb.hidden[4] = false;
+  for (int k = 0; k < 3; ++k) {
+    r.step(fb, pos);
+    REQUIRE(r.correct(4));
+  }
+  const auto drift_to = [&](const Vec3f& end, int frames, bool check) {
+    const Vec3f start = pos[4];
+    for (int k = 1; k <= frames; ++k) {
+      pos[4] = start + (end - start) * (static_cast<float>(k) / static_cast<float>(frames));
+      r.step(fb, pos);
+      if (check) {
+        INFO("drift frame " << k);
+        CHECK(r.correct(4));
+      }
+    }
+  };
+  const Vec3f stretched = sc.base + Vec3f(-16, 0, 0);
+  SECTION("one distance broken, a high mean residual: still S") {
+    drift_to(stretched, 12, true);
+    for (int k = 0; k < 4; ++k) {  // 19 frames after the re-acquisition: still provisional
+      r.step(fb, pos);
+      INFO("held frame " << k);
+      CHECK(r.correct(4));
+    }
+  }
+  SECTION("two of the four distances broken: dropped, as a swap onto a neighbour's point") {
+    drift_to(sc.base + Vec3f(-11, -11, 0), 12, false);  // d(A0), d(A1) e ~ 1.6
+    for (int k = 0; k < 4; ++k) {
+      r.step(fb, pos);
+      INFO("held frame " << k);
+      CHECK(r.engine->assigned_point(4) < 0);
+    }
+  }
+}
+
 TEST_CASE("a briefly hidden marker that reappears stretched is identified near its prediction",
           "[engine][candidates]") {
   // Four anchors on the axes around a skin marker (S, constraints of 2 mm spread to each

@@ -200,6 +200,30 @@ TEST_CASE("a point a hidden marker took that fits a lost neighbour goes to the n
   }
 }
 
+TEST_CASE("a re-acquired marker followed frame by frame keeps its point through a stretch",
+          "[sim][real][consistency]") {
+  // A provisional marker (re-acquired less than 20 frames ago) continuing its own track inside
+  // its prediction's error gate is judged by its broken distances, not by their mean residual:
+  // the serve's seed 7 (RHEE at the push-off) 99.63 % and 0.134 % output leakage (99.43 % and
+  // 0.195 % without); the walk's seed 4 99.945 % (99.87 % without).
+  {
+    const engine::SimResult r =
+        simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
+                 engine::FaultProfile{}, 0, 0, 0, /*seed=*/7)
+            .result;
+    CHECK(r.accuracy >= 0.9955);
+    CHECK(r.ghost_leakage_output < 0.0017);
+  }
+  {
+    const engine::SimResult r = simulate(
+                                    "opensim-org+opensim-models/Pipelines/Gait10dof18musc/"
+                                    "ExperimentalData/subject01_walk.trc",
+                                    engine::FaultProfile{}, 0, 0, 0, /*seed=*/4)
+                                    .result;
+    CHECK(r.accuracy >= 0.9992);
+  }
+}
+
 TEST_CASE("identification from scratch with a model learned from another part of the trial",
           "[sim][real][scratch]") {
   // Model from the first half, engine started cold on the second half: every visible marker
