@@ -875,10 +875,11 @@ void Engine::assign(std::size_t m, int point, std::uint32_t /*sid*/) noexcept {
 }
 
 float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked, float* mean_r2,
-                               bool recent) const noexcept {
+                               bool recent, float* wide_bad) const noexcept {
   // Number of measured neighbours whose distance is outside the tolerance; optionally the
   // mean squared normalised residual ((d - mean) / tol)^2 over them.
   float bad = 0.0F;
+  float wbad = 0.0F;
   float r2 = 0.0F;
   int n = 0;
   int tight = 0;
@@ -933,9 +934,15 @@ float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked, fl
     if (std::fabs(e) > 1.0F) {
       bad += 1.0F;
     }
+    if (std::fabs(e) > (nb.tol_mm <= kTightTolMm ? 1.0F : 2.0F)) {
+      wbad += 1.0F;
+    }
   }
   if (checked != nullptr) {
     *checked = n;
+  }
+  if (wide_bad != nullptr) {
+    *wide_bad = wbad;
   }
   if (mean_r2 != nullptr) {
     *mean_r2 = tight >= 2 ? r2 / static_cast<float>(tight) : 0.0F;
@@ -987,7 +994,8 @@ void Engine::check_consistency() noexcept {
     };
     int checked = 0;
     float r2 = 0.0F;
-    const float bad = constraint_score(m, pts_[p], &checked, &r2);
+    float wide_bad = 0.0F;
+    const float bad = constraint_score(m, pts_[p], &checked, &r2, false, &wide_bad);
     const bool strict_fail = strict_fails(bad, checked, r2);
     // Only a sight that fits the model by the strict rule may later serve as the reference of
     // the recent-distance test (a swap the lenient rule let through must not vouch for itself).
@@ -1002,8 +1010,16 @@ void Engine::check_consistency() noexcept {
     const bool continuing = t.since_meas == advance_ && (pts_[p] - t.pred_mm).squaredNorm() <=
                                                             t.error_gate_mm * t.error_gate_mm;
     const bool provisional_fail = continuing ? breaks_half(bad, checked) : strict_fail;
-    const bool model_fail =
-        provisional ? provisional_fail : bad >= 2.0F && 2.0F * bad > static_cast<float>(checked);
+    // An established marker continuing its own track breaks a loose constraint (across a
+    // joint, tolerance > 20 mm) only beyond twice its tolerance: such distances are not
+    // Gaussian over the trial (the serve's LUPA at full elbow flexion, 3 of 4 broken at
+    // e = -1.1 to -1.9, was dropped though its point lay 1 mm from the prediction). A tight
+    // one (same segment) breaks as before: a toe that slid onto the tibia's point was dropped
+    // by its two foot distances at e = -1.3.
+    const float established_bad = continuing ? wide_bad : bad;
+    const bool model_fail = provisional ? provisional_fail
+                                        : established_bad >= 2.0F &&
+                                              2.0F * established_bad > static_cast<float>(checked);
     bool drop = model_fail;
     if (model_fail) {
       // Second chance: the distances of the marker's last trusted sight (a pose near the end

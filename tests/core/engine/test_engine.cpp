@@ -891,6 +891,49 @@ TEST_CASE("a re-acquired marker followed frame by frame is judged by its broken 
   }
 }
 
+TEST_CASE("an established marker followed frame by frame breaks a loose distance only far off",
+          "[engine][consistency]") {
+  // S, followed for 40 frames (established), moves 2 mm per frame along (-1, -1, -1): its
+  // distances to A0, A1, A2 grow (the one to A3 hardly changes). With loose constraints
+  // (8 mm spread: tolerance 25.5 mm, a distance across a joint) three of the four break by
+  // 1.5 tolerances after 50 mm, and the distances of the last trusted sight change faster
+  // than they allow: S's point continues its own track, so only a loose distance off by more
+  // than twice its tolerance counts. With tight constraints (2 mm spread, same segment) the
+  // three break by 1.4 tolerances after 16 mm: S is dropped.
+  const bool loose = GENERATE(true, false);
+  INFO((loose ? "loose constraints" : "tight constraints"));
+  const AxisSkin sc = axis_skin(loose ? 8.0F : 2.0F, false);
+  Run r;
+  REQUIRE(r.engine->configure(sc.model, config200()) == core::Status::kOk);
+  FrameBuilder fb(5);
+  fb.ids.assign(5, 0);  // anonymous: geometry only
+  std::vector<Vec3f> pos = sc.anchors;
+  pos.push_back(sc.base);
+  for (int k = 0; k < 40; ++k) {
+    r.step(fb, pos);
+    REQUIRE(r.correct(4));
+  }
+  const Vec3f dir = Vec3f(-1, -1, -1).normalized();
+  const int frames = loose ? 25 : 8;
+  for (int k = 1; k <= frames; ++k) {
+    pos[4] = sc.base + dir * (2.0F * static_cast<float>(k));
+    r.step(fb, pos);
+    if (loose) {
+      INFO("frame " << k << " of the motion");
+      CHECK(r.correct(4));
+    }
+  }
+  for (int k = 0; k < 5; ++k) {
+    r.step(fb, pos);
+    INFO("held frame " << k);
+    if (loose) {
+      CHECK(r.correct(4));
+    } else {
+      CHECK(r.engine->assigned_point(4) < 0);
+    }
+  }
+}
+
 TEST_CASE("a briefly hidden marker that reappears stretched is identified near its prediction",
           "[engine][candidates]") {
   // Four anchors on the axes around a skin marker (S, constraints of 2 mm spread to each

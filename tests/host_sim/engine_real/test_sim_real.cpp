@@ -200,19 +200,24 @@ TEST_CASE("a point a hidden marker took that fits a lost neighbour goes to the n
   }
 }
 
-TEST_CASE("a re-acquired marker followed frame by frame keeps its point through a stretch",
+TEST_CASE("a marker followed frame by frame keeps its point through a stretch",
           "[sim][real][consistency]") {
-  // A provisional marker (re-acquired less than 20 frames ago) continuing its own track inside
-  // its prediction's error gate is judged by its broken distances, not by their mean residual:
-  // the serve's seed 7 (RHEE at the push-off) 99.63 % and 0.134 % output leakage (99.43 % and
-  // 0.195 % without); the walk's seed 4 99.945 % (99.87 % without).
+  // A marker continuing its own track inside its prediction's error gate: when provisional
+  // (re-acquired less than 20 frames ago) it is judged by its broken distances, not by their
+  // mean residual; when established, a loose distance breaks only beyond twice its tolerance.
+  // The serve's seed 7: 99.75 %, 0.134 % output leakage, no swap > 10 frames (99.63 % and one
+  // swap without the established rule, which regains samples on the racket arm's RFIN, RFRM,
+  // RUPA and RWRA, on LUPA and RBAK; 99.43 % and 0.195 % without either: RHEE at the
+  // push-off); the walk's seed 4 99.98 % (99.945 % without the
+  // established rule, 99.87 % without either).
   {
     const engine::SimResult r =
         simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
                  engine::FaultProfile{}, 0, 0, 0, /*seed=*/7)
             .result;
-    CHECK(r.accuracy >= 0.9955);
+    CHECK(r.accuracy >= 0.997);
     CHECK(r.ghost_leakage_output < 0.0017);
+    CHECK(r.long_swaps == 0);
   }
   {
     const engine::SimResult r = simulate(
@@ -220,7 +225,7 @@ TEST_CASE("a re-acquired marker followed frame by frame keeps its point through 
                                     "ExperimentalData/subject01_walk.trc",
                                     engine::FaultProfile{}, 0, 0, 0, /*seed=*/4)
                                     .result;
-    CHECK(r.accuracy >= 0.9992);
+    CHECK(r.accuracy >= 0.9996);
   }
 }
 

@@ -304,9 +304,11 @@ class Engine {
   float pair_misfit(std::size_t m, const Vec3f& pos, std::size_t skip, int* checked = nullptr,
                     int* broken = nullptr) const noexcept;
   /// recent: a constraint also holds when the distance is within tolerance of the one at the
-  /// marker's last sight (nsnap_mm).
+  /// marker's last sight (nsnap_mm). wide_bad: the broken count when a loose constraint
+  /// (tolerance > kTightTolMm) breaks only beyond twice its tolerance.
   float constraint_score(std::size_t m, const Vec3f& pos, int* checked = nullptr,
-                         float* mean_r2 = nullptr, bool recent = false) const noexcept;
+                         float* mean_r2 = nullptr, bool recent = false,
+                         float* wide_bad = nullptr) const noexcept;
   void check_consistency() noexcept;
   void handle_leftovers() noexcept;
   void identify_candidates() noexcept;
