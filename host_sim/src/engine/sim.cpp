@@ -82,6 +82,9 @@ struct GapInfo {
   std::vector<double> len_ms;   // per (frame, marker): length of the gap it is in (ms); <0 = not
   std::vector<float> base_xyz;  // baseline prediction per (frame, marker)
   std::vector<std::uint8_t> has_base;
+  // per (frame, marker) in a gap: the marker is measured again after it (the gap does not run
+  // into the end of the recording or into missing truth): a lag can reach its far end.
+  std::vector<std::uint8_t> closed;
   std::vector<std::size_t> gaps_per_bucket = std::vector<std::size_t>(kNumBuckets, 0);
 };
 
@@ -93,6 +96,7 @@ GapInfo gap_info(const Recording& truth, const std::vector<int>& col_of, const S
   g.len_ms.assign(frames * markers, -1.0);
   g.base_xyz.assign(frames * markers * 3, 0.0F);
   g.has_base.assign(frames * markers, 0);
+  g.closed.assign(frames * markers, 0);
   core::dsp::AverageVelocityPredictor avp;
   core::dsp::AverageVelocityParams ap;
   ap.n_diffs = 12;
@@ -114,6 +118,7 @@ GapInfo gap_info(const Recording& truth, const std::vector<int>& col_of, const S
         ++e;
       }
       const double ms = static_cast<double>(e - f) * 1000.0 / rate;
+      const bool closed = e < frames && tp[e * markers + m] >= 0;
       ++g.gaps_per_bucket[bucket_of(ms)];
       // Baseline: the study's average velocity over the last 12 differences of the input.
       std::size_t h = f;
@@ -128,6 +133,7 @@ GapInfo gap_info(const Recording& truth, const std::vector<int>& col_of, const S
       const bool base = f > h && avp.freeze() == core::Status::kOk;
       for (std::size_t k = f; k < e; ++k) {
         g.len_ms[k * markers + m] = ms;
+        g.closed[k * markers + m] = closed ? 1 : 0;
         if (base) {
           const core::Vec3f p = avp.predict(static_cast<int>(k - f + 1));
           for (int d = 0; d < 3; ++d) {
@@ -312,7 +318,7 @@ SimResult score_outputs(const Recording& truth, const std::vector<int>& model_in
                          static_cast<double>(s.pos_mm.z()), static_cast<double>(t.x()),
                          static_cast<double>(t.y()), static_cast<double>(t.z()));
           }
-          if (short_gap_frames > 0 &&
+          if (short_gap_frames > 0 && gi.closed[f * markers + m] != 0 &&
               gl * rate / 1000.0 < static_cast<double>(short_gap_frames) - 0.5) {
             short_se += e * e;
             ++r.short_gap_n;

@@ -209,3 +209,58 @@ TEST_CASE("sim on the synthetic arm with the default faults", "[host][sim]") {
   CHECK_FALSE(engine::summary_table(r).empty());
   CHECK(engine::result_json(r).find("\"accuracy\"") != std::string::npos);
 }
+
+TEST_CASE("the lag's score takes only the short gaps the marker comes back from",
+          "[host][sim][lag]") {
+  // One marker, 20 frames at 100 Hz, hidden in frames 5-7 (it reappears at 8) and 17-19 (the
+  // recording ends first: the gap's length is unknown and no lag reaches its far end). The
+  // outputs fill the first gap 1 mm off and the second 10 mm off; "gaps shorter than 5
+  // frames" scores the first only. The fill buckets keep both.
+  Recording truth;
+  truth.rate_hz = 100.0;
+  truth.names = {"A"};
+  truth.resize(20, 1);
+  for (std::size_t f = 0; f < 20; ++f) {
+    truth.set(f, 0, Eigen::Vector3f(10.0F * static_cast<float>(f), 0.0F, 1000.0F),
+              SampleState::kMeasured);
+  }
+  core::engine::MarkerModel model;
+  REQUIRE(model.add_marker("A") == core::Status::kOk);
+  const auto hidden = [](std::size_t f) { return (f >= 5 && f <= 7) || f >= 17; };
+  engine::SimInput in;
+  std::vector<core::MarkerFrame> outputs(20);
+  std::vector<std::vector<int>> points(20, std::vector<int>(1, -1));
+  std::vector<std::size_t> frame_index(20);
+  for (std::size_t f = 0; f < 20; ++f) {
+    engine::SimFrame sf;
+    sf.frame_number = f + 1;
+    const core::Vec3f p = truth.pos(f, 0);
+    core::MarkerSample s;
+    if (hidden(f)) {
+      s.pos_mm = p + core::Vec3f(0.0F, f >= 17 ? 10.0F : 1.0F, 0.0F);
+      s.state = core::MarkerState::kPredicted;
+    } else {
+      core::Point pt;
+      pt.pos_mm = p;
+      sf.points.push_back(pt);
+      sf.truth.push_back(0);
+      s.pos_mm = p;
+      s.state = core::MarkerState::kMeasured;
+      points[f][0] = 0;
+    }
+    in.frames.push_back(sf);
+    outputs[f].frame_number = f + 1;
+    REQUIRE(outputs[f].markers.push_back(s) == core::Status::kOk);
+    frame_index[f] = f;
+  }
+  const engine::SimResult r =
+      engine::score_outputs(truth, {0}, model, in, outputs, points, frame_index, 5);
+  CHECK(r.accuracy == Approx(1.0));
+  CHECK(r.short_gap_n == 3);
+  CHECK(r.short_gap_rmse_mm == Approx(1.0).margin(1e-4));
+  std::size_t filled = 0;
+  for (const engine::Bucket& b : r.buckets) {
+    filled += b.n;
+  }
+  CHECK(filled == 6);
+}

@@ -257,11 +257,11 @@ TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real
     int lag;
     double min_ratio;
   };
-  // 100 ms of lag at 240 Hz, 60 Hz and 50 Hz. Measured (seed 1): kneel 4.5x (2.98 -> 0.67 mm),
+  // 100 ms of lag at 240 Hz, 60 Hz and 50 Hz. Measured (seed 1): kneel 4.5x (3.04 -> 0.68 mm),
   // tennis 2.6x (7.16 -> 2.79 mm). Walk 1.4x (1.92 -> 1.37 mm; target 2x NOT met): lag 6 fills
   // better than before the weighted neighbour fit (2.05 mm), but lag 0 gained more (7.21 mm
   // before, 3.5x then); the held guard is 1.3x. Pooled over seeds 1-16 the ratios are lower
-  // (docs/ENGINE.md): kneel 2.07x, walk 1.05x, tennis 1.18x.
+  // (docs/ENGINE.md): kneel 2.08x, walk 1.39x, tennis 1.11x.
   for (const Case c :
        {Case{"aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24,
              2.0},
