@@ -197,6 +197,68 @@ void LaggedEngine::hermite_blend(std::size_t m, std::size_t late, std::size_t ga
   }
 }
 
+Vec3f LaggedEngine::reappearance_error(std::size_t m, std::size_t late, const Vec3f& data,
+                                       const Vec3f& err) const noexcept {
+  // The engine's prediction at the reappearance may have jumped from the held ones (a
+  // neighbour set that changed in that frame: the sprint's LELB, 54 mm off the held
+  // predictions' course, which had stayed within 5 mm of the truth). Then the held
+  // predictions extrapolated one frame are the other estimate, and the one nearer the
+  // measurement wins (the jump may also be a correction towards it).
+  if (count_ < late + 3) {
+    return err;
+  }
+  const MarkerSample& h1 = ring_[slot_back(late + 1)].markers[m];
+  const MarkerSample& h2 = ring_[slot_back(late + 2)].markers[m];
+  if (!has_position(h1.state) || !has_position(h2.state)) {
+    return err;
+  }
+  const Vec3f ex = data - (h1.pos_mm + (h1.pos_mm - h2.pos_mm));
+  return (ex - err).norm() > kJumpMm && ex.squaredNorm() < err.squaredNorm() ? ex : err;
+}
+
+void LaggedEngine::remove_jumps(std::size_t m, std::size_t late, std::size_t gap,
+                                const Vec3f& before, const Vec3f& pred, const Vec3f& data,
+                                Vec3f* err) noexcept {
+  // Inside the gap the held predictions may jump too (the arm's UA: 22 mm in one frame at
+  // 200 Hz, where the neighbour fit changed source; the predictions before it were within
+  // 4.4 mm). Each step further than kJumpMm from the extrapolation of the two samples before it
+  // is taken out (every later prediction, and the engine's at the reappearance, shifted
+  // back by it); the reappearance is checked the same way. The result replaces the held
+  // predictions when its error at the reappearance is the smaller.
+  std::array<Vec3f, kSlots> q{};
+  q[gap] = ring_[slot_back(late + gap)].markers[m].pos_mm;
+  Vec3f p2 = before;
+  Vec3f p1 = q[gap];
+  Vec3f shift = Vec3f::Zero();
+  bool jumped = false;
+  for (std::size_t j = gap - 1; j >= 1; --j) {
+    Vec3f c = ring_[slot_back(late + j)].markers[m].pos_mm + shift;
+    const Vec3f ex = p1 + (p1 - p2);
+    if ((c - ex).norm() > kJumpMm) {
+      shift += ex - c;
+      c = ex;
+      jumped = true;
+    }
+    q[j] = c;
+    p2 = p1;
+    p1 = c;
+  }
+  Vec3f at_data = pred + shift;
+  const Vec3f ex = p1 + (p1 - p2);
+  if ((at_data - ex).norm() > kJumpMm) {
+    at_data = ex;
+    jumped = true;
+  }
+  const Vec3f e = data - at_data;
+  if (!jumped || e.squaredNorm() >= err->squaredNorm()) {
+    return;
+  }
+  for (std::size_t j = 1; j <= gap; ++j) {
+    ring_[slot_back(late + j)].markers[m].pos_mm = q[j];
+  }
+  *err = e;
+}
+
 void LaggedEngine::close_gaps(std::size_t slot) noexcept {
   MarkerFrame& cur = ring_[slot];
   const std::size_t n = engine_.marker_count();
@@ -231,7 +293,7 @@ void LaggedEngine::close_gaps(std::size_t slot) noexcept {
       have_pred = late_replaced_[m].state == MarkerState::kPredicted;
       pred = late_replaced_[m].pos_mm;
     }
-    const Vec3f err = have_pred ? Vec3f(data - pred) : Vec3f::Zero();
+    Vec3f err = have_pred ? reappearance_error(m, late, data, data - pred) : Vec3f::Zero();
     // Frames of the gap still held (not emitted) and consecutive.
     const std::size_t held = count_ - 1;
     const std::size_t last = std::min(late + gap, held);  // oldest gap frame held
@@ -256,6 +318,9 @@ void LaggedEngine::close_gaps(std::size_t slot) noexcept {
       bool all_predicted = have_pred;
       for (std::size_t j = 1; j <= gap && all_predicted; ++j) {
         all_predicted = ring_[slot_back(late + j)].markers[m].state == MarkerState::kPredicted;
+      }
+      if (all_predicted && have_before) {
+        remove_jumps(m, late, gap, before, pred, data, &err);
       }
       if (all_predicted && have_before2) {
         hermite_blend(m, late, gap, b2.pos_mm, before, data, err);

@@ -1432,6 +1432,85 @@ TEST_CASE("lag N follows a fast curved path between the measured ends", "[engine
   CHECK(lagged.worst() < 7.5F);
 }
 
+TEST_CASE("lag N takes a jump of the held predictions out before closing the gap",
+          "[engine][lag]") {
+  // A turning rigid body of six markers (one cluster). Marker 0 slides 15 mm across the body
+  // (skin) in frames 10-40, is last seen with mates 1-3 (4 and 5 out of view in frames 30-61)
+  // and hidden in frames 60-73; its rigid fit from that last sight is exact. In frame 66
+  // mates 1 and 2 are hidden (4 and 5 back in view): the fit falls back to the model's
+  // layout, 15 mm from where marker 0 now sits. The held predictions jump by 15 mm and then
+  // follow the motion exactly; the error at the reappearance (15 mm) is no error of the frames
+  // before the jump. The lag takes the jump out instead of spreading that error over the gap
+  // (without that: 3.7 mm after the jump). With mates 1 and 2 hidden only in the frame of the
+  // reappearance, the engine's prediction there jumps and the held ones do not: the error is
+  // taken from the held predictions' course (without that: 14 mm at lag 14).
+  Scene s;
+  s.marker_count = 6;
+  Body b;
+  b.markers = {0, 1, 2, 3, 4, 5};
+  b.local = {Vec3f(0, 0, 0),    Vec3f(70, 0, 0),   Vec3f(0, 60, 10),
+             Vec3f(20, 15, 80), Vec3f(-60, 30, 5), Vec3f(30, -55, 40)};
+  b.origin = Vec3f(0, 0, 1000);
+  b.vel_mm_per_frame = Vec3f(1.0F, 0.5F, 0.0F);
+  b.spin_rad_per_frame = 0.01F;
+  s.bodies = {b};
+  // Distances of 8 mm spread (the slide fits them); the scratch search needs them.
+  const core::engine::MarkerModel model = model_of(s, true, true, 0.3F, 8.0F);
+  const auto positions = [&](int f) {
+    std::vector<Vec3f> p = s.positions(f);
+    const float slide = 15.0F * std::clamp(static_cast<float>(f - 10) / 30.0F, 0.0F, 1.0F);
+    const float a = b.spin_rad_per_frame * static_cast<float>(f);
+    p[0] += Eigen::AngleAxisf(a, Vec3f::UnitZ()).toRotationMatrix() * Vec3f(-slide, 0, 0);
+    return p;
+  };
+  const int jump_at = GENERATE(66, 74);
+  // Lag 14: the 14-frame gap is held but not the measured sample before it, so only the check
+  // at the reappearance applies (the jump inside the gap needs that sample).
+  const int lag = GENERATE(0, 14, 20);
+  if (lag == 14 && jump_at < 74) {
+    return;
+  }
+  INFO("lag " << lag << ", mates 1 and 2 hidden from frame " << jump_at);
+  auto le = std::make_unique<core::engine::LaggedEngine>();
+  REQUIRE(le->configure(model, config200(), lag) == core::Status::kOk);
+  FrameBuilder fb(6);
+  std::vector<core::MarkerFrame> outs;
+  core::MarkerFrame out;
+  for (int f = 0; f < 100; ++f) {
+    fb.hidden[0] = f >= 60 && f < 74;
+    fb.hidden[1] = fb.hidden[2] = f >= jump_at && f < 75;
+    fb.hidden[4] = fb.hidden[5] = f >= 30 && f < 62;
+    if (le->step(fb.build(positions(f), static_cast<std::uint64_t>(f + 1)), out)) {
+      outs.push_back(out);
+    }
+  }
+  while (le->flush(out)) {
+    outs.push_back(out);
+  }
+  REQUIRE(outs.size() == 100);
+  for (int f = 0; f < 60; ++f) {
+    REQUIRE((outs[static_cast<std::size_t>(f)].markers[0].pos_mm - positions(f)[0]).norm() < 1.0F);
+  }
+  float worst_before = 0.0F;  // gap frames before jump_at: the fit from the last sight
+  float worst_after = 0.0F;   // from jump_at to 73: the layout fit, 15 mm off
+  for (int f = 60; f < 74; ++f) {
+    const core::MarkerSample& m0 = outs[static_cast<std::size_t>(f)].markers[0];
+    REQUIRE(core::has_position(m0.state));
+    const float e = (m0.pos_mm - positions(f)[0]).norm();
+    float& worst = f < jump_at ? worst_before : worst_after;
+    worst = std::max(worst, e);
+  }
+  INFO("worst error before the jump " << worst_before << " mm, after " << worst_after << " mm");
+  CHECK(worst_before < 1.0F);
+  if (lag == 0 && jump_at < 74) {
+    CHECK(worst_after > 12.0F);
+  }
+  if (lag > 0) {
+    CHECK(worst_after < 1.0F);
+    CHECK(outs[74].markers[0].state == MarkerState::kMeasured);
+  }
+}
+
 namespace {
 
 // Runs a LaggedEngine over frames from `make` (frame f -> PointFrame + truth of its points) and

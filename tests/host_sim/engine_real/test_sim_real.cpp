@@ -261,7 +261,7 @@ TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real
   // tennis 2.6x (7.16 -> 2.79 mm). Walk 1.4x (1.92 -> 1.37 mm; target 2x NOT met): lag 6 fills
   // better than before the weighted neighbour fit (2.05 mm), but lag 0 gained more (7.21 mm
   // before, 3.5x then); the held guard is 1.3x. Pooled over seeds 1-16 the ratios are lower
-  // (docs/ENGINE.md): kneel 2.08x, walk 1.39x, tennis 1.11x.
+  // (docs/ENGINE.md): kneel 2.09x, walk 2.51x, tennis 1.25x.
   for (const Case c :
        {Case{"aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24,
              2.0},
@@ -273,6 +273,29 @@ TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real
     const engine::SimResult r = simulate(c.rel, engine::FaultProfile{}, 0, 0, c.lag).result;
     REQUIRE(r.short_gap_n > 0);
     REQUIRE(r.lag_short_gap_n == r.short_gap_n);
+    CHECK(r.short_gap_rmse_mm >= c.min_ratio * r.lag_short_gap_rmse_mm);
+  }
+}
+
+TEST_CASE("lag N: a jump of the held predictions is taken out before the gap is closed",
+          "[sim][real][lag]") {
+  // Where a hidden marker's prediction changes source inside the gap or at the reappearance,
+  // the error at the reappearance is not the error of the frames before the jump. Measured:
+  // the sprint's seed 8 at lag 10 (LELB, 54 mm jump at the reappearance) 2.9x (1.3x without);
+  // the walk's seed 4 at lag 6 7.4x (1.4x without).
+  struct Case {
+    const char* rel;
+    int lag;
+    std::uint64_t seed;
+    double min_ratio;
+  };
+  for (const Case c : {Case{"keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 10, 8, 2.5},
+                       Case{"opensim-org+opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/"
+                            "subject01_walk.trc",
+                            6, 4, 5.0}}) {
+    INFO(c.rel << " seed " << c.seed);
+    const engine::SimResult r = simulate(c.rel, engine::FaultProfile{}, 0, 0, c.lag, c.seed).result;
+    REQUIRE(r.short_gap_n > 0);
     CHECK(r.short_gap_rmse_mm >= c.min_ratio * r.lag_short_gap_rmse_mm);
   }
 }

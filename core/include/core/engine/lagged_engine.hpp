@@ -32,6 +32,11 @@ inline constexpr int kMaxLagFrames = 50;
 /// over fault seeds 1-16 (docs/ENGINE.md; before the start term s was added), 10 mm was better
 /// than 3, 6, 15 and 30 mm.
 inline constexpr float kHermiteBlendMm = 10.0F;
+/// A held prediction (or the engine's prediction at the reappearance) further than this (mm)
+/// from the extrapolation of the two samples before it jumped: its source changed (see
+/// close_gaps). Pooled over fault seeds 1-16 (docs/ENGINE.md), 10 mm was better than 5 and
+/// 20 mm, and than a rate-dependent bound (10 mm + 50 or 150 m/s^2 x dt^2).
+inline constexpr float kJumpMm = 10.0F;
 
 class LaggedEngine {
  public:
@@ -63,6 +68,10 @@ class LaggedEngine {
   void close_gaps(std::size_t slot) noexcept;
   void hermite_blend(std::size_t m, std::size_t late, std::size_t gap, const Vec3f& before2,
                      const Vec3f& before, const Vec3f& data, const Vec3f& err) noexcept;
+  [[nodiscard]] Vec3f reappearance_error(std::size_t m, std::size_t late, const Vec3f& data,
+                                         const Vec3f& err) const noexcept;
+  void remove_jumps(std::size_t m, std::size_t late, std::size_t gap, const Vec3f& before,
+                    const Vec3f& pred, const Vec3f& data, Vec3f* err) noexcept;
   void emit(MarkerFrame& out) noexcept;
   [[nodiscard]] std::size_t slot_back(std::size_t k) const noexcept {
     return (head_ + kSlots - k) % kSlots;
