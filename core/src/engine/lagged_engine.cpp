@@ -220,7 +220,7 @@ void LaggedEngine::remove_jumps(std::size_t m, std::size_t late, std::size_t gap
                                 const Vec3f& before, const Vec3f& pred, const Vec3f& data,
                                 Vec3f* err) noexcept {
   // Inside the gap the held predictions may jump too (the arm's UA: 22 mm in one frame at
-  // 200 Hz, where the neighbour fit changed source; the predictions before it were within
+  // 200 Hz, from a neighbour fit; the predictions before it were within
   // 4.4 mm). Each step further than kJumpMm from the extrapolation of the two samples before it
   // is taken out (every later prediction, and the engine's at the reappearance, shifted
   // back by it); the reappearance is checked the same way. The result replaces the held
