@@ -934,7 +934,7 @@ float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked, fl
     if (std::fabs(e) > 1.0F) {
       bad += 1.0F;
     }
-    if (std::fabs(e) > (nb.tol_mm <= kTightTolMm ? 1.0F : 2.0F)) {
+    if (wide_bad != nullptr && std::fabs(e) > (nb.tol_mm <= kTightTolMm ? 1.0F : 2.0F)) {
       wbad += 1.0F;
     }
   }
@@ -994,8 +994,7 @@ void Engine::check_consistency() noexcept {
     };
     int checked = 0;
     float r2 = 0.0F;
-    float wide_bad = 0.0F;
-    const float bad = constraint_score(m, pts_[p], &checked, &r2, false, &wide_bad);
+    const float bad = constraint_score(m, pts_[p], &checked, &r2);
     const bool strict_fail = strict_fails(bad, checked, r2);
     // Only a sight that fits the model by the strict rule may later serve as the reference of
     // the recent-distance test (a swap the lenient rule let through must not vouch for itself).
@@ -1016,7 +1015,10 @@ void Engine::check_consistency() noexcept {
     // e = -1.1 to -1.9, was dropped though its point lay 1 mm from the prediction). A tight
     // one (same segment) breaks as before: a toe that slid onto the tibia's point was dropped
     // by its two foot distances at e = -1.3.
-    const float established_bad = continuing ? wide_bad : bad;
+    float established_bad = bad;
+    if (!provisional && continuing && bad >= 2.0F) {
+      (void)constraint_score(m, pts_[p], nullptr, nullptr, false, &established_bad);
+    }
     const bool model_fail = provisional ? provisional_fail
                                         : established_bad >= 2.0F &&
                                               2.0F * established_bad > static_cast<float>(checked);
