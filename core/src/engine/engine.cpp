@@ -91,6 +91,10 @@ constexpr float kNoStdLimit = 1.0e30F;  // measured_constraints: every constrain
 constexpr float kRecentMaxAgeS = 1.0F;
 constexpr float kRecentDriftMmPerS = 100.0F;
 constexpr float kRecentMaxR2Factor = 2.0F;
+// Hand-over from a provisional marker followed since its re-acquisition (see
+// hand_to_hidden_neighbour): the neighbour's mean residual must be this many times lower
+// (the serve over fault seeds 1-16: 99.681 % with 4 or 2, 99.676 % with 1 and two distances).
+constexpr float kFollowedHandOverMargin = 4.0F;
 // Near-prediction identification of a candidate the structured search left (one constraint
 // broken by skin stretch at speed): only for a marker hidden at most kNearMaxGapS (the reach
 // of a longer gap's gate lets near ghosts in: without the bound tennis seed 1 leaked 3.04 %
@@ -833,14 +837,21 @@ void Engine::hand_to_hidden_neighbour() noexcept {
   // kept it) for the next 135 frames. Judged without each other (their bar distance would
   // speak for the holder): the neighbour must break none of at least two distances, the
   // holder at least one, and the neighbour's mean squared normalised residual be lower.
+  // A provisional marker followed since its re-acquisition is checked too, with stronger
+  // evidence: at least three distances, a residual a quarter of the holder's, and the point
+  // inside the neighbour's gate (seed 3 again: LWRB took LWRA's point in the frame LWRA took
+  // LFIN's, and held it for over 100 frames, breaking 1 of 3 distances, while it fitted the
+  // hidden LWRA with none broken; judged without that gate, the walk's L.Midfoot.Sup took
+  // L.Heel's point 235 mm from its prediction).
   if (!model_.has_structure()) {
     return;
   }
   const std::size_t n = model_.marker_count;
   for (std::size_t m = 0; m < n; ++m) {
     Track& t = tracks_[m];
-    if (t.point < 0 || t.since_meas <= advance_) {
-      continue;  // not re-acquired this frame
+    const bool followed = t.since_meas <= advance_;
+    if (t.point < 0 || (followed && t.since_acquired >= config_.provisional_frames)) {
+      continue;  // neither re-acquired this frame nor provisional
     }
     const auto p = static_cast<std::size_t>(t.point);
     // m's measured neighbours only: the hidden ones below are not among them.
@@ -855,10 +866,18 @@ void Engine::hand_to_hidden_neighbour() noexcept {
       if (tracks_[u].point >= 0) {
         continue;
       }
+      const Track& tu = tracks_[u];
+      if (followed && (tu.src == PredictionSource::kNone ||
+                       (pts_[p] - tu.pred_mm).squaredNorm() > tu.gate_mm * tu.gate_mm)) {
+        continue;
+      }
       int cu = 0;
       int bu = 0;
       const float ru = pair_misfit(u, pts_[p], m, &cu, &bu);
-      if (cu >= 2 && bu == 0 && ru * static_cast<float>(cm) < rm * static_cast<float>(cu)) {
+      const int min_checked = followed ? 3 : 2;
+      const float margin = followed ? kFollowedHandOverMargin : 1.0F;
+      if (cu >= min_checked && bu == 0 &&
+          margin * ru * static_cast<float>(cm) < rm * static_cast<float>(cu)) {
         t.point = -1;
         tracks_[u].point = static_cast<int>(p);
         owner_[p] = static_cast<std::int16_t>(u);

@@ -182,6 +182,9 @@ TEST_CASE("a point a hidden marker took that fits a lost neighbour goes to the n
   // Pass 2 gives a reappearing marker's point to a hidden neighbour whose wide gate reaches it
   // and whose loose distances break only one: the serve's wrist bars (seed 12: 99.84 %, no
   // swap > 10 frames; 99.47 % and 4 without), the walk's seed 4 (99.87 %; 99.76 % without).
+  // A provisional marker followed since is checked too (stronger evidence, the point in the
+  // neighbour's gate): the serve's seed 3, LWRB on LWRA's point, 98.96 % and 2 swaps > 10
+  // frames (98.63 % and 4 without).
   {
     const engine::SimResult r =
         simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
@@ -189,6 +192,14 @@ TEST_CASE("a point a hidden marker took that fits a lost neighbour goes to the n
             .result;
     CHECK(r.accuracy >= 0.997);
     CHECK(r.long_swaps == 0);
+  }
+  {
+    const engine::SimResult r =
+        simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
+                 engine::FaultProfile{}, 0, 0, 0, /*seed=*/3)
+            .result;
+    CHECK(r.accuracy >= 0.9890);
+    CHECK(r.long_swaps <= 2);
   }
   {
     const engine::SimResult r = simulate(
