@@ -137,6 +137,33 @@ struct Run {
   }
 };
 
+// The scene of axis_skin(s_std_mm, false), anonymous points: S followed for 40 frames (every
+// frame checked), then hidden for `hidden_frames` frames.
+struct AxisRun {
+  AxisSkin sc;
+  Run r;
+  FrameBuilder fb{5};
+  std::vector<Vec3f> pos;
+};
+
+std::unique_ptr<AxisRun> axis_run(float s_std_mm, int hidden_frames) {
+  auto a = std::make_unique<AxisRun>();
+  a->sc = axis_skin(s_std_mm, false);
+  REQUIRE(a->r.engine->configure(a->sc.model, config200()) == core::Status::kOk);
+  a->fb.ids.assign(5, 0);  // anonymous: geometry only
+  a->pos = a->sc.anchors;
+  a->pos.push_back(a->sc.base);
+  for (int k = 0; k < 40; ++k) {
+    a->r.step(a->fb, a->pos);
+    REQUIRE(a->r.correct(4));
+  }
+  a->fb.hidden[4] = hidden_frames > 0;
+  for (int k = 0; k < hidden_frames; ++k) {
+    a->r.step(a->fb, a->pos);
+  }
+  return a;
+}
+
 }  // namespace
 
 TEST_CASE("model validation rejects bad structure", "[engine][model]") {
@@ -841,52 +868,38 @@ TEST_CASE("a re-acquired marker followed frame by frame is judged by its broken 
   // d(A2), d(A3) fit (e ~ 0.3). Mean squared residual ~ 1.2: more than a re-acquisition
   // through a wide gate may have (0.5), more than the distances of its last trusted sight
   // excuse (1.0). The point continues S's own track inside its prediction's error gate: kept.
-  const AxisSkin sc = axis_skin(2.0F, false);
-  Run r;
-  REQUIRE(r.engine->configure(sc.model, config200()) == core::Status::kOk);
-  FrameBuilder fb(5);
-  fb.ids.assign(5, 0);  // anonymous: geometry only
-  std::vector<Vec3f> pos = sc.anchors;
-  pos.push_back(sc.base);
-  for (int k = 0; k < 40; ++k) {
-    r.step(fb, pos);
-    REQUIRE(r.correct(4));
-  }
-  fb.hidden[4] = true;
+  auto a = axis_run(2.0F, 3);
+  a->fb.hidden[4] = false;
   for (int k = 0; k < 3; ++k) {
-    r.step(fb, pos);
-  }
-  fb.hidden[4] = false;
-  for (int k = 0; k < 3; ++k) {
-    r.step(fb, pos);
-    REQUIRE(r.correct(4));
+    a->r.step(a->fb, a->pos);
+    REQUIRE(a->r.correct(4));
   }
   const auto drift_to = [&](const Vec3f& end, int frames, bool check) {
-    const Vec3f start = pos[4];
+    const Vec3f start = a->pos[4];
     for (int k = 1; k <= frames; ++k) {
-      pos[4] = start + (end - start) * (static_cast<float>(k) / static_cast<float>(frames));
-      r.step(fb, pos);
+      a->pos[4] = start + (end - start) * (static_cast<float>(k) / static_cast<float>(frames));
+      a->r.step(a->fb, a->pos);
       if (check) {
         INFO("drift frame " << k);
-        CHECK(r.correct(4));
+        CHECK(a->r.correct(4));
       }
     }
   };
-  const Vec3f stretched = sc.base + Vec3f(-16, 0, 0);
+  const Vec3f stretched = a->sc.base + Vec3f(-16, 0, 0);
   SECTION("one distance broken, a high mean residual: still S") {
     drift_to(stretched, 12, true);
     for (int k = 0; k < 4; ++k) {  // 19 frames after the re-acquisition: still provisional
-      r.step(fb, pos);
+      a->r.step(a->fb, a->pos);
       INFO("held frame " << k);
-      CHECK(r.correct(4));
+      CHECK(a->r.correct(4));
     }
   }
   SECTION("two of the four distances broken: dropped, as a swap onto a neighbour's point") {
-    drift_to(sc.base + Vec3f(-11, -11, 0), 12, false);  // d(A0), d(A1) e ~ 1.6
+    drift_to(a->sc.base + Vec3f(-11, -11, 0), 12, false);  // d(A0), d(A1) e ~ 1.6
     for (int k = 0; k < 4; ++k) {
-      r.step(fb, pos);
+      a->r.step(a->fb, a->pos);
       INFO("held frame " << k);
-      CHECK(r.engine->assigned_point(4) < 0);
+      CHECK(a->r.engine->assigned_point(4) < 0);
     }
   }
 }
@@ -902,34 +915,24 @@ TEST_CASE("an established marker followed frame by frame breaks a loose distance
   // three break by 1.4 tolerances after 16 mm: S is dropped.
   const bool loose = GENERATE(true, false);
   INFO((loose ? "loose constraints" : "tight constraints"));
-  const AxisSkin sc = axis_skin(loose ? 8.0F : 2.0F, false);
-  Run r;
-  REQUIRE(r.engine->configure(sc.model, config200()) == core::Status::kOk);
-  FrameBuilder fb(5);
-  fb.ids.assign(5, 0);  // anonymous: geometry only
-  std::vector<Vec3f> pos = sc.anchors;
-  pos.push_back(sc.base);
-  for (int k = 0; k < 40; ++k) {
-    r.step(fb, pos);
-    REQUIRE(r.correct(4));
-  }
+  auto a = axis_run(loose ? 8.0F : 2.0F, 0);
   const Vec3f dir = Vec3f(-1, -1, -1).normalized();
   const int frames = loose ? 25 : 8;
   for (int k = 1; k <= frames; ++k) {
-    pos[4] = sc.base + dir * (2.0F * static_cast<float>(k));
-    r.step(fb, pos);
+    a->pos[4] = a->sc.base + dir * (2.0F * static_cast<float>(k));
+    a->r.step(a->fb, a->pos);
     if (loose) {
       INFO("frame " << k << " of the motion");
-      CHECK(r.correct(4));
+      CHECK(a->r.correct(4));
     }
   }
   for (int k = 0; k < 5; ++k) {
-    r.step(fb, pos);
+    a->r.step(a->fb, a->pos);
     INFO("held frame " << k);
     if (loose) {
-      CHECK(r.correct(4));
+      CHECK(a->r.correct(4));
     } else {
-      CHECK(r.engine->assigned_point(4) < 0);
+      CHECK(a->r.engine->assigned_point(4) < 0);
     }
   }
 }
@@ -941,41 +944,27 @@ TEST_CASE("a briefly hidden marker that reappears stretched is identified near i
   // outside its gate, and the distance to A0 breaks the model's tolerance (the structured
   // search needs every constraint), the other three fit. Exactly one hidden marker can reach
   // it, so it is S. A point that breaks two constraints (a reflection off to the side) is not.
-  const AxisSkin sc = axis_skin(2.0F, false);
-  Run r;
-  REQUIRE(r.engine->configure(sc.model, config200()) == core::Status::kOk);
-  FrameBuilder fb(5);
-  fb.ids.assign(5, 0);  // anonymous: geometry only
-  std::vector<Vec3f> pos = sc.anchors;
-  pos.push_back(sc.base);
-  for (int k = 0; k < 40; ++k) {
-    r.step(fb, pos);
-    REQUIRE(r.correct(4));
-  }
-  fb.hidden[4] = true;
-  for (int k = 0; k < 3; ++k) {
-    r.step(fb, pos);
-  }
-  const Vec3f last = sc.base;
+  auto a = axis_run(2.0F, 3);
+  const Vec3f last = a->sc.base;
   SECTION("the marker itself, one constraint stretched: labeled from its first frame back") {
-    fb.hidden[4] = false;
-    pos[4] = sc.base + Vec3f(-12, 0, 0);  // d(A0) 62 mm: e ~ 1.6; d(A1..A3) +1.4 mm
+    a->fb.hidden[4] = false;
+    a->pos[4] = a->sc.base + Vec3f(-12, 0, 0);  // d(A0) 62 mm: e ~ 1.6; d(A1..A3) +1.4 mm
     for (int k = 0; k < 10; ++k) {
-      r.step(fb, pos);
+      a->r.step(a->fb, a->pos);
       INFO("frame after reappearance " << k);
       if (k == 0) {
         // Outside the gate: pass 2 could not take it; the candidate stage did.
-        CHECK((pos[4] - r.engine->predicted_mm(4)).norm() > r.engine->gate_mm(4));
+        CHECK((a->pos[4] - a->r.engine->predicted_mm(4)).norm() > a->r.engine->gate_mm(4));
       }
-      CHECK(r.correct(4));
+      CHECK(a->r.correct(4));
     }
   }
   SECTION("a reflection that breaks two constraints stays unlabeled") {
-    fb.ghosts.push_back(last + Vec3f(-9, -9, 0));  // d(A0), d(A1) ~ +8.6 mm: e ~ 1.1 each
+    a->fb.ghosts.push_back(last + Vec3f(-9, -9, 0));  // d(A0), d(A1) ~ +8.6 mm: e ~ 1.1 each
     for (int k = 0; k < 10; ++k) {
-      r.step(fb, pos);
+      a->r.step(a->fb, a->pos);
       INFO("frame with the reflection " << k);
-      CHECK(r.engine->assigned_point(4) < 0);
+      CHECK(a->r.engine->assigned_point(4) < 0);
     }
   }
 }
