@@ -220,11 +220,11 @@ void LaggedEngine::remove_jumps(std::size_t m, std::size_t late, std::size_t gap
                                 const Vec3f& before, const Vec3f& pred, const Vec3f& data,
                                 Vec3f* err) noexcept {
   // Inside the gap the held predictions may jump too (the arm's UA: 22 mm in one frame at
-  // 200 Hz, from a neighbour fit; the predictions before it were within
-  // 4.4 mm). Each step further than kJumpMm from the extrapolation of the two samples before it
-  // is taken out (every later prediction, and the engine's at the reappearance, shifted
-  // back by it); the reappearance is checked the same way. The result replaces the held
-  // predictions when its error at the reappearance is the smaller.
+  // 200 Hz, from a neighbour fit, after 14 frames within 4.4 mm of the truth). Each step
+  // further than kJumpMm from the extrapolation of the two samples before it is taken out
+  // (every later prediction, and the engine's at the reappearance, shifted back by it); the
+  // reappearance is checked the same way. The result replaces the held predictions when its
+  // error at the reappearance is the smaller.
   std::array<Vec3f, kSlots> q{};
   q[gap] = ring_[slot_back(late + gap)].markers[m].pos_mm;
   Vec3f p2 = before;

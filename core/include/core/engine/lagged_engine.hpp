@@ -34,8 +34,9 @@ inline constexpr int kMaxLagFrames = 50;
 inline constexpr float kHermiteBlendMm = 10.0F;
 /// A held prediction (or the engine's prediction at the reappearance) further than this (mm)
 /// from the extrapolation of the two samples before it jumped: its source changed (see
-/// close_gaps). Pooled over fault seeds 1-16 (docs/ENGINE.md), 10 mm was better than 5 and
-/// 20 mm, and than a rate-dependent bound (10 mm + 50 or 150 m/s^2 x dt^2).
+/// close_gaps). Pooled over fault seeds 1-16 (docs/ENGINE.md): at the reappearance 10 mm was
+/// better than 5 and 20 mm; inside the gap better than a bound growing with the rate (10 mm +
+/// 50 or 150 m/s^2 x dt^2).
 inline constexpr float kJumpMm = 10.0F;
 
 class LaggedEngine {
