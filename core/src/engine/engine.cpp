@@ -95,6 +95,12 @@ constexpr float kRecentMaxR2Factor = 2.0F;
 // hand_to_hidden_neighbour): the neighbour's mean residual must be this many times lower
 // (the serve over fault seeds 1-16: 99.681 % with 4 or 2, 99.676 % with 1 and two distances).
 constexpr float kFollowedHandOverMargin = 4.0F;
+// A marker trades its point for a free one (take_fitting_free_points) within this many gates
+// of its prediction whose residual is this many times lower (the serve over fault seeds 1-16:
+// 2 gates 99.710 %, 1.5 the same, 4 99.710 % with seed 14 leaking; margin 4 against 2 and 8:
+// 99.707 and 99.706 %).
+constexpr float kFreePointGates = 2.0F;
+constexpr float kFreePointMargin = 4.0F;
 // Near-prediction identification of a candidate the structured search left (one constraint
 // broken by skin stretch at speed): only for a marker hidden at most kNearMaxGapS (the reach
 // of a longer gap's gate lets near ghosts in: without the bound tennis seed 1 leaked 3.04 %
@@ -313,6 +319,7 @@ void Engine::step(const PointFrame& in, MarkerFrame& out) noexcept {
   hand_to_hidden_neighbour();
   repair_swaps();
   repair_mirrors();
+  take_fitting_free_points();
   check_consistency();
   handle_leftovers();
   // Hidden markers whose prediction came before pass 2 may now have better sources (members
@@ -883,6 +890,54 @@ void Engine::hand_to_hidden_neighbour() noexcept {
         owner_[p] = static_cast<std::int16_t>(u);
         break;
       }
+    }
+  }
+}
+
+void Engine::take_fitting_free_points() noexcept {
+  // A marker followed from the previous frame may take a reflection that follows it, when the
+  // reflection lies nearer its prediction than its own point (the serve's seed 5: RPSI's
+  // point 14.7 mm from the prediction, just outside its 14.6 mm gate, a reflection 18 mm
+  // beside it at 10 mm; RPSI followed the reflection for 30 frames, breaking only its 5 mm
+  // distance to LPSI, e = -2.2, not the majority the consistency rule needs). When its point
+  // breaks one of at least two measured distances and a point no marker took, within
+  // kFreePointGates of the prediction, breaks none with a quarter of the residual, the marker
+  // takes that one; its point goes to the leftovers (a candidate or a ghost).
+  if (!model_.has_structure()) {
+    return;
+  }
+  const std::size_t n = model_.marker_count;
+  for (std::size_t m = 0; m < n; ++m) {
+    Track& t = tracks_[m];
+    if (t.point < 0 || t.since_meas != advance_) {
+      continue;
+    }
+    const auto p = static_cast<std::size_t>(t.point);
+    int cm = 0;
+    int bm = 0;
+    const float rm = pair_misfit(m, pts_[p], n, &cm, &bm);
+    if (bm == 0 || cm < 2) {
+      continue;
+    }
+    const float reach2 = kFreePointGates * kFreePointGates * t.gate_mm * t.gate_mm;
+    int best = -1;
+    float best_r = 0.0F;
+    for (std::size_t q = 0; q < npts_; ++q) {
+      if (owner_[q] != -1 || (pts_[q] - t.pred_mm).squaredNorm() > reach2) {
+        continue;
+      }
+      int cq = 0;
+      int bq = 0;
+      const float rq = pair_misfit(m, pts_[q], n, &cq, &bq);
+      if (bq == 0 && (best < 0 || rq < best_r)) {
+        best = static_cast<int>(q);
+        best_r = rq;
+      }
+    }
+    if (best >= 0 && kFreePointMargin * best_r < rm) {
+      owner_[p] = -1;
+      fate_[p] = PointFate::kGhost;
+      assign(m, best, sids_[static_cast<std::size_t>(best)]);
     }
   }
 }

@@ -937,6 +937,54 @@ TEST_CASE("an established marker followed frame by frame breaks a loose distance
   }
 }
 
+TEST_CASE("a marker that took a reflection nearer its prediction takes its own point back",
+          "[engine][consistency][ghosts]") {
+  // S sits still among four anchors 50-70 mm away: 0.5 mm spread to A0 (tolerance 3.5 mm,
+  // tight), 8 mm to A1-A3 (loose). In one frame S moves 6 mm along y (its distances hold),
+  // outside its 4 mm gate, and a reflection appears 3.8 mm from where S was, away from A0:
+  // association gives S the reflection, which breaks S's distance to A0 (e ~ 1.1) but not the
+  // majority the consistency rule needs. S's own point, free and within two gates, breaks
+  // none: S takes it.
+  core::engine::MarkerModel model;
+  for (const char* nm : {"A0", "A1", "A2", "A3", "S"}) {
+    REQUIRE(model.add_marker(nm) == core::Status::kOk);
+  }
+  model.noise_mm = 0.3F;
+  const Vec3f base(0, 0, 1000);
+  std::vector<Vec3f> pos = {base + Vec3f(50, 0, 0), base + Vec3f(0, 60, 0), base + Vec3f(0, 0, 70),
+                            base + Vec3f(0, 0, -55), base};
+  for (MarkerIndex i = 0; i < 4; ++i) {
+    for (MarkerIndex j = i + 1; j < 4; ++j) {
+      REQUIRE(model.add_constraint(i, j, (pos[i] - pos[j]).norm(), 0.5F) == core::Status::kOk);
+    }
+    REQUIRE(model.add_constraint(i, 4, (pos[i] - pos[4]).norm(), i == 0 ? 0.5F : 8.0F) ==
+            core::Status::kOk);
+  }
+  model.extent_mm = 300.0F;
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(5);
+  fb.ids.assign(5, 0);  // anonymous: geometry only
+  for (int k = 0; k < 40; ++k) {
+    r.step(fb, pos);
+    for (std::size_t m = 0; m < 5; ++m) {
+      REQUIRE(r.correct(m));
+    }
+  }
+  const Vec3f reflection = base + Vec3f(-3.8F, 0, 0);
+  fb.ghosts = {reflection};
+  pos[4] = base + Vec3f(0, 6, 0);
+  for (int k = 0; k < 5; ++k) {
+    r.step(fb, pos);
+    INFO("frame " << k << " after the move");
+    if (k == 0) {
+      REQUIRE((pos[4] - r.engine->predicted_mm(4)).norm() > r.engine->gate_mm(4));
+      REQUIRE((reflection - r.engine->predicted_mm(4)).norm() < r.engine->gate_mm(4));
+    }
+    CHECK(r.correct(4));
+  }
+}
+
 TEST_CASE("a briefly hidden marker that reappears stretched is identified near its prediction",
           "[engine][candidates]") {
   // Four anchors on the axes around a skin marker (S, constraints of 2 mm spread to each

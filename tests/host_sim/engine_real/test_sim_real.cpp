@@ -177,6 +177,24 @@ TEST_CASE("tennis serve: a reflection seen beside a marker does not become it wh
   }
 }
 
+TEST_CASE("tennis serve: a marker that took a reflection beside it takes its own point back",
+          "[sim][real][ghosts]") {
+  // A reflection that follows a marker lands nearer its prediction than its own point (RPSI,
+  // seed 5: 18 mm beside it, its own point just outside the gate); the reflection breaks a
+  // tight distance, the free own point none. Seed 5: 0.087 % output leakage, 99.75 % (0.157 %
+  // and 99.65 % without); seed 2: 99.91 % (99.70 % without).
+  const char* serve = "kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d";
+  {
+    const engine::SimResult r = simulate(serve, engine::FaultProfile{}, 0, 0, 0, 5).result;
+    CHECK(r.ghost_leakage_output < 0.001);
+    CHECK(r.accuracy >= 0.997);
+  }
+  {
+    const engine::SimResult r = simulate(serve, engine::FaultProfile{}, 0, 0, 0, 2).result;
+    CHECK(r.accuracy >= 0.9985);
+  }
+}
+
 TEST_CASE("a point a hidden marker took that fits a lost neighbour goes to the neighbour",
           "[sim][real]") {
   // Pass 2 gives a reappearing marker's point to a hidden neighbour whose wide gate reaches it
