@@ -319,7 +319,6 @@ void Engine::step(const PointFrame& in, MarkerFrame& out) noexcept {
   hand_to_hidden_neighbour();
   repair_swaps();
   repair_mirrors();
-  take_fitting_free_points();
   check_consistency();
   handle_leftovers();
   // Hidden markers whose prediction came before pass 2 may now have better sources (members
@@ -894,7 +893,7 @@ void Engine::hand_to_hidden_neighbour() noexcept {
   }
 }
 
-void Engine::take_fitting_free_points() noexcept {
+bool Engine::take_fitting_free_point(std::size_t m) noexcept {
   // A marker followed from the previous frame may take a reflection that follows it, when the
   // reflection lies nearer its prediction than its own point (the serve's seed 5: RPSI's
   // point 14.7 mm from the prediction, just outside its 14.6 mm gate, a reflection 18 mm
@@ -902,44 +901,33 @@ void Engine::take_fitting_free_points() noexcept {
   // distance to LPSI, e = -2.2, not the majority the consistency rule needs). When its point
   // breaks one of at least two measured distances and a point no marker took, within
   // kFreePointGates of the prediction, breaks none with a quarter of the residual, the marker
-  // takes that one; its point goes to the leftovers (a candidate or a ghost).
-  if (!model_.has_structure()) {
-    return;
-  }
+  // takes that one; its point goes to the leftovers (a candidate or a ghost). Called by
+  // check_consistency for a marker it found breaking a distance (the count is the same).
   const std::size_t n = model_.marker_count;
-  for (std::size_t m = 0; m < n; ++m) {
-    Track& t = tracks_[m];
-    if (t.point < 0 || t.since_meas != advance_) {
+  Track& t = tracks_[m];
+  const auto p = static_cast<std::size_t>(t.point);
+  const float rm = pair_misfit(m, pts_[p], n);
+  const float reach2 = kFreePointGates * kFreePointGates * t.gate_mm * t.gate_mm;
+  int best = -1;
+  float best_r = 0.0F;
+  for (std::size_t q = 0; q < npts_; ++q) {
+    if (owner_[q] != -1 || (pts_[q] - t.pred_mm).squaredNorm() > reach2) {
       continue;
     }
-    const auto p = static_cast<std::size_t>(t.point);
-    int cm = 0;
-    int bm = 0;
-    const float rm = pair_misfit(m, pts_[p], n, &cm, &bm);
-    if (bm == 0 || cm < 2) {
-      continue;
-    }
-    const float reach2 = kFreePointGates * kFreePointGates * t.gate_mm * t.gate_mm;
-    int best = -1;
-    float best_r = 0.0F;
-    for (std::size_t q = 0; q < npts_; ++q) {
-      if (owner_[q] != -1 || (pts_[q] - t.pred_mm).squaredNorm() > reach2) {
-        continue;
-      }
-      int cq = 0;
-      int bq = 0;
-      const float rq = pair_misfit(m, pts_[q], n, &cq, &bq);
-      if (bq == 0 && (best < 0 || rq < best_r)) {
-        best = static_cast<int>(q);
-        best_r = rq;
-      }
-    }
-    if (best >= 0 && kFreePointMargin * best_r < rm) {
-      owner_[p] = -1;
-      fate_[p] = PointFate::kGhost;
-      assign(m, best, sids_[static_cast<std::size_t>(best)]);
+    int bq = 0;
+    const float rq = pair_misfit(m, pts_[q], n, nullptr, &bq);
+    if (bq == 0 && (best < 0 || rq < best_r)) {
+      best = static_cast<int>(q);
+      best_r = rq;
     }
   }
+  if (best < 0 || kFreePointMargin * best_r >= rm) {
+    return false;
+  }
+  owner_[p] = -1;
+  fate_[p] = PointFate::kGhost;
+  assign(m, best, sids_[static_cast<std::size_t>(best)]);
+  return true;
 }
 
 void Engine::assign(std::size_t m, int point, std::uint32_t /*sid*/) noexcept {
@@ -1054,7 +1042,7 @@ void Engine::check_consistency() noexcept {
     if (t.point < 0) {
       continue;
     }
-    const auto p = static_cast<std::size_t>(t.point);
+    auto p = static_cast<std::size_t>(t.point);
     const bool provisional =
         t.state != TrackState::kAvailable || t.since_acquired < config_.provisional_frames;
     // A provisional marker must also fit its constraints well on average: a reflection that
@@ -1068,7 +1056,11 @@ void Engine::check_consistency() noexcept {
     };
     int checked = 0;
     float r2 = 0.0F;
-    const float bad = constraint_score(m, pts_[p], &checked, &r2);
+    float bad = constraint_score(m, pts_[p], &checked, &r2);
+    if (bad >= 1.0F && checked >= 2 && t.since_meas == advance_ && take_fitting_free_point(m)) {
+      p = static_cast<std::size_t>(t.point);
+      bad = constraint_score(m, pts_[p], &checked, &r2);
+    }
     const bool strict_fail = strict_fails(bad, checked, r2);
     // Only a sight that fits the model by the strict rule may later serve as the reference of
     // the recent-distance test (a swap the lenient rule let through must not vouch for itself).

@@ -311,8 +311,8 @@ class Engine {
                          float* wide_bad = nullptr) const noexcept;
   void check_consistency() noexcept;
   /// A measured marker whose point breaks a distance takes a free point near its prediction
-  /// that breaks none (a reflection that followed it took its place).
-  void take_fitting_free_points() noexcept;
+  /// that breaks none (a reflection that followed it took its place); true when it did.
+  bool take_fitting_free_point(std::size_t m) noexcept;
   void handle_leftovers() noexcept;
   void identify_candidates() noexcept;
   void note_continued_candidate(std::size_t k) noexcept;
