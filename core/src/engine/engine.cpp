@@ -95,7 +95,7 @@ constexpr float kRecentMaxR2Factor = 2.0F;
 // hand_to_hidden_neighbour): the neighbour's mean residual must be this many times lower
 // (the serve over fault seeds 1-16: 99.681 % with 4 or 2, 99.676 % with 1 and two distances).
 constexpr float kFollowedHandOverMargin = 4.0F;
-// A marker trades its point for a free one (take_fitting_free_points) within this many gates
+// A marker trades its point for a free one (take_fitting_free_point) within this many gates
 // of its prediction whose residual is this many times lower (the serve over fault seeds 1-16:
 // 2 gates 99.710 %, 1.5 the same, 4 99.710 % with seed 14 leaking; margin 4 against 2 and 8:
 // 99.707 and 99.706 %).
@@ -855,8 +855,11 @@ void Engine::hand_to_hidden_neighbour() noexcept {
   const std::size_t n = model_.marker_count;
   for (std::size_t m = 0; m < n; ++m) {
     Track& t = tracks_[m];
-    const bool followed = t.since_meas <= advance_;
-    if (t.point < 0 || (followed && t.since_acquired >= config_.provisional_frames)) {
+    // Followed: measured in the previous frame (a track labeled from scratch this frame,
+    // since_meas 0, is neither).
+    const bool followed = t.since_meas == advance_;
+    if (t.point < 0 || t.since_meas < advance_ ||
+        (followed && t.since_acquired >= config_.provisional_frames)) {
       continue;  // neither re-acquired this frame nor provisional
     }
     const auto p = static_cast<std::size_t>(t.point);
