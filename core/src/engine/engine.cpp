@@ -50,6 +50,16 @@ constexpr int kMaxAdvance = 50;       // frames bridged after dropped input fram
 constexpr int kLongGapReset = 20;     // the Kalman filter restarts after a longer gap
 constexpr float kInnovAlpha = 0.05F;  // EWMA weight of the innovation mean square
 constexpr std::size_t kMaxSwapChecks = 8;
+// Evidence for a pair with fewer than three other measured constraints (repair_swaps (c)),
+// summed CUSUM-style over the frames: each frame adds the misfit gained by the exchange less
+// this drift, and the pair is exchanged at a total of config swap_evidence (2). Only while one of
+// the two is provisional (re-acquired within provisional_frames), where a wrong re-acquisition
+// starts a swap. Tennis seed 3 (RWRB took RFIN's point at its reappearance, RFRM hidden: one other
+// distance each, misfit 0.2-0.6 against 0.0 exchanged for 10 frames, swapped for 86 frames):
+// 99.05 -> 99.71 %. Without the provisional condition seed 14's LWRA / LWRB, correctly
+// labeled, were exchanged back and forth (one distance each favoured the exchange, 1.9
+// against 0.3) and seed 1's RELB / RFRM once (99.87 -> 98.05 %).
+constexpr float kSwapEvidenceDrift = 0.05F;
 // A candidate identified by the distance structure must also lie within this many gates of
 // the hidden marker's prediction (a ghost near a mate fits the distances elsewhere). Measured
 // over fault seeds 1-8 and 9-16 (docs/ENGINE.md): 2 -> 4 raised the tennis means from 96.0 /
@@ -225,6 +235,8 @@ void Engine::reset() noexcept {
     t.innov_ms_mm2 = 0.0F;
     t.since_acquired = 0;
     t.run = 0;
+    t.swap_evidence = 0.0F;
+    t.swap_partner = -1;
   }
   for (Candidate& c : cands_) {
     c.alive = false;
@@ -1199,6 +1211,7 @@ void Engine::repair_swaps() noexcept {
     const std::size_t a = (first + k) % n;
     Track& ta = tracks_[a];
     if (ta.point < 0) {
+      ta.swap_evidence = 0.0F;
       continue;
     }
     for (const Neighbor& nb : adj_[a]) {
@@ -1221,11 +1234,31 @@ void Engine::repair_swaps() noexcept {
           pair_misfit(a, pb, b, &ca, &broken) + pair_misfit(b, pa, a, &cb, &broken);
       // At least three constraints to other measured markers, none broken when exchanged
       // (their mutual distance is the same either way).
-      if (ca + cb < 3 || broken > 0 || now - swapped < config_.pair_swap_gain) {
+      if (ca + cb >= 3 && broken == 0 && now - swapped >= config_.pair_swap_gain) {
+        exchange_points(a, b);
+        break;
+      }
+      // Fewer: the evidence of the frames adds up (kSwapEvidenceDrift).
+      const auto partner = static_cast<std::int16_t>(b);
+      const bool young =
+          std::min(ta.since_acquired, tb.since_acquired) < config_.provisional_frames;
+      if (config_.swap_evidence <= 0.0F || ca + cb >= 3 || ca < 1 || cb < 1 || broken > 0 ||
+          !young) {
+        if (ta.swap_partner == partner) {
+          ta.swap_evidence = 0.0F;
+        }
         continue;
       }
-      exchange_points(a, b);
-      break;
+      if (ta.swap_partner != partner) {
+        ta.swap_partner = partner;
+        ta.swap_evidence = 0.0F;
+      }
+      ta.swap_evidence = std::max(0.0F, ta.swap_evidence + (now - swapped) - kSwapEvidenceDrift);
+      if (ta.swap_evidence >= config_.swap_evidence && now > swapped) {
+        ta.swap_evidence = 0.0F;
+        exchange_points(a, b);
+        break;
+      }
     }
   }
 }

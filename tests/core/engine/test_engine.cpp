@@ -692,6 +692,86 @@ TEST_CASE("a pair that the distances cannot tell apart is told apart by its hand
   }
 }
 
+namespace {
+
+// A wrist bar W1-W2 with a third reference W3 (tight distances) and two hand markers B and F,
+// 15 mm apart, each with one distance to W1 (100 and 104.5 mm, std 2: tolerance 7.6 mm) and
+// one to each other: exchanged, B and F still keep every distance, but each misses its own
+// by 4.5 mm (0.35 of the squared tolerance), frame after frame.
+std::vector<Vec3f> hand_scene(int f) {
+  const Vec3f o(500.0F + 0.4F * static_cast<float>(f), 300.0F, 900.0F);
+  return {o, o + Vec3f(0.0F, -60.0F, 0.0F), o + Vec3f(-50.0F, -30.0F, 40.0F),
+          o + Vec3f(100.0F, 0.0F, 0.0F), o + Vec3f(103.4F, 15.0F, 0.0F)};
+}
+
+core::engine::MarkerModel hand_model() {
+  core::engine::MarkerModel m;
+  for (const char* n : {"W1", "W2", "W3", "B", "F"}) {
+    REQUIRE(m.add_marker(n) == core::Status::kOk);
+  }
+  m.noise_mm = 0.3F;
+  const std::vector<Vec3f> p = hand_scene(0);
+  const auto add = [&](MarkerIndex a, MarkerIndex b, float std_mm) {
+    REQUIRE(m.add_constraint(a, b, (p[a] - p[b]).norm(), std_mm) == core::Status::kOk);
+  };
+  add(0, 1, 0.5F);
+  add(0, 2, 0.5F);
+  add(1, 2, 0.5F);
+  add(0, 3, 2.0F);
+  add(0, 4, 2.0F);
+  add(3, 4, 2.0F);
+  m.extent_mm = 200.0F;
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("a re-acquired pair with one other distance each is exchanged on summed evidence",
+          "[engine][swap][relabel]") {
+  // B is hidden for 10 frames; when it comes back F is hidden for that frame and the capture
+  // system gives B's point F's source id: F's track takes it, and B takes F's point (source id
+  // 99) when F is seen again: they are followed crosswise from then on. No single
+  // frame's exchange gains the pair check's 3 (about 0.65 each), and the broken-distance
+  // check sees nothing broken; summed over the frames (B is provisional) the gain reaches
+  // swap_evidence within a few frames. Without it the crosswise labels stay.
+  for (const bool evidence : {false, true}) {
+    INFO("summed evidence " << (evidence ? "on" : "off"));
+    Run r;
+    EngineConfig cfg = config200();
+    cfg.swap_evidence = evidence ? EngineConfig{}.swap_evidence : 0.0F;
+    REQUIRE(r.engine->configure(hand_model(), cfg) == core::Status::kOk);
+    FrameBuilder fb(5);
+    int crosswise = 0;
+    unsigned relabels = 0;
+    for (int f = 0; f < 70; ++f) {
+      fb.hidden[3] = f >= 20 && f < 30;
+      fb.hidden[4] = f == 30;
+      if (f == 30) {
+        fb.ids[3] = fb.ids[4];
+        fb.ids[4] = 99;
+      }
+      r.step(fb, hand_scene(f));
+      relabels += r.out.counters.relabels;
+      INFO("frame " << f);
+      if (f < 20) {
+        REQUIRE(r.correct(3));
+        REQUIRE(r.correct(4));
+      }
+      if (f >= 30) {
+        crosswise += (r.correct(3) || r.correct(4)) ? 0 : 1;
+      }
+    }
+    if (evidence) {
+      CHECK(r.correct(3));
+      CHECK(r.correct(4));
+      CHECK(crosswise <= 6);
+      CHECK(relabels >= 1U);
+    } else {
+      CHECK(crosswise > 30);
+    }
+  }
+}
+
 TEST_CASE("scratch identifier rejects the mirror image of a rigid cluster", "[engine][scratch]") {
   Scene s;
   s.marker_count = 5;

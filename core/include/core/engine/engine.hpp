@@ -140,6 +140,9 @@ struct EngineConfig {
   /// Swap check of two close constraint neighbours: exchanged when the sum of their squared
   /// normalised constraint residuals drops by more than this (0 = off).
   float pair_swap_gain = 3.0F;
+  /// ... and for a pair with fewer than three other measured constraints, one of them
+  /// provisional: the gains of the frames, less 0.05 each, summed (CUSUM) up to this (0 = off).
+  float swap_evidence = 2.0F;
   /// Work budget of one identification from scratch (distance checks; start-up, total loss).
   std::uint32_t scratch_budget = 10000000;
   /// Work of that search per step (0 = the whole search in the step that starts it, the
@@ -263,6 +266,10 @@ class Engine {
     bool last_established = false;  // the last measurement was an established, clean one
     bool clean = false;             // this frame's point fits the model (strict rule)
     bool weak = false;  // identified with no constraint neighbour measured: not a reference yet
+    // Evidence that this marker and `swap_partner` exchanged points, summed over the frames
+    // both were measured (repair_swaps (c), pairs with few other measured constraints).
+    float swap_evidence = 0.0F;
+    std::int16_t swap_partner = -1;
   };
   struct Candidate {
     Vec3f pos_mm = Vec3f::Zero();
