@@ -65,6 +65,12 @@ constexpr float kSwapEvidenceDrift = 0.05F;
 // over fault seeds 1-8 and 9-16 (docs/ENGINE.md): 2 -> 4 raised the tennis means from 96.0 /
 // 98.8 % to 99.1 / 99.4 % and the others by up to 0.04 points; 6 and no bound were worse.
 constexpr float kCandidatePredGates = 4.0F;
+// ambiguous_take: the marker's prediction must be nearer than this share of the other's;
+// "no prediction" counts as infinitely far. Over fault seeds 1-16 (docs/ENGINE.md, step 9):
+// the serve's seed 11 99.50 -> 99.85 %, seeds 9 and 12 -0.02 and -0.01 points (a wrist
+// bar's two markers, both hidden, deferred for 2-4 frames); 0.8 left seed 11 as it was.
+constexpr float kAmbiguousNearer = 0.5F;
+constexpr float kNoPrediction = 1.0e9F;
 // A chirality sees the mirror image (or the right one) beyond this share of its learned
 // minimum magnitude: noise and skin motion of a few millimetres stay inside.
 constexpr float kChiralityMargin = 0.5F;
@@ -1626,6 +1632,44 @@ void Engine::push_late(std::size_t m, std::size_t candidate, int frames_back) no
   (void)corrections_.push_back(lc);
 }
 
+bool Engine::ambiguous_take(std::size_t m, std::size_t k, const Vec3f& cp,
+                            const std::int16_t* pom) const noexcept {
+  // A take on loose distances only (no tight neighbour measured) is left for a later frame
+  // when another hidden marker, seen before and not placed by this search, fits the candidate
+  // with as many measured distances and no more broken, and could be there (no prediction, or
+  // one within the candidate reach), unless m's prediction is nearer than half of the other's.
+  // The left and right markers of a pair placed symmetrically to the measured ones (the
+  // pelvis against the sternum and T10) fit either way. Case: the serve's seed 11, RASI
+  // (hidden 99 frames) took LASI's point 193 mm from its prediction (LASI's 290 mm).
+  const Track& t = tracks_[m];
+  for (const Neighbor& nb : adj_[m]) {
+    if (tracks_[nb.other].point >= 0 && nb.tol_mm <= kTightTolMm) {
+      return false;
+    }
+  }
+  int checked = 0;
+  const float bad = constraint_score(m, cp, &checked);
+  const float dm = t.src != PredictionSource::kNone ? (cp - t.pred_mm).norm() : kNoPrediction;
+  for (std::size_t o = 0; o < model_.marker_count; ++o) {
+    const Track& to = tracks_[o];
+    if (o == m || to.point >= 0 || pom[o] >= 0 || to.state == TrackState::kUnseen ||
+        coexisted(o, k)) {
+      continue;
+    }
+    const bool predicted = to.src != PredictionSource::kNone;
+    const float d = predicted ? (cp - to.pred_mm).norm() : kNoPrediction;
+    if (predicted && d > kCandidatePredGates * to.gate_mm) {
+      continue;
+    }
+    int oc = 0;
+    const float ob = constraint_score(o, cp, &oc);
+    if (oc == checked && ob <= bad && !(dm < kAmbiguousNearer * d)) {
+      return true;
+    }
+  }
+  return false;
+}
+
 void Engine::identify_candidates() noexcept {
   if (scratch_job_) {
     return;  // the points belong to the search from scratch under way
@@ -1686,6 +1730,9 @@ void Engine::identify_candidates() noexcept {
         if (t.src != PredictionSource::kNone &&
             (cp - t.pred_mm).norm() > kCandidatePredGates * t.gate_mm) {
           continue;  // fits the distances but not where the marker can be: a ghost near a mate
+        }
+        if (ambiguous_take(m, k, cp, pom.data())) {
+          continue;  // another hidden marker fits as well (the serve's RASI on LASI's point)
         }
         taken[ci] = 1;
         take(just_lost_owner(m, k, cp, pom.data()), ci);

@@ -772,6 +772,76 @@ TEST_CASE("a re-acquired pair with one other distance each is exchanged on summe
   }
 }
 
+namespace {
+
+// Two midline markers S (0) and T (1) on a vertical axis and a left / right pair L (2) and R
+// (3) placed symmetrically to them (loose distances to both, std 10 mm): L and R fit S and T
+// either way. While L and R are hidden (frames 20-59) the pair turns by 60 degrees about the
+// axis, so that R comes back nearer L's prediction (158 mm) than its own (180 mm). Q (4), on
+// L's side (tight to L), tells the two apart at start-up and is hidden in frames 20-69.
+std::vector<Vec3f> pelvis_scene(int f) {
+  const Vec3f o(400.0F, 300.0F, 800.0F);
+  const float turn = 1.0472F * std::clamp(static_cast<float>(f - 25) / 30.0F, 0.0F, 1.0F);
+  const Eigen::Matrix3f rot = Eigen::AngleAxisf(turn, Vec3f::UnitZ()).toRotationMatrix();
+  return {o, o + Vec3f(0.0F, 0.0F, 300.0F), o + rot * Vec3f(100.0F, 150.0F, 150.0F),
+          o + rot * Vec3f(100.0F, -150.0F, 150.0F), o + rot * Vec3f(60.0F, 190.0F, 80.0F)};
+}
+
+core::engine::MarkerModel pelvis_model() {
+  core::engine::MarkerModel m;
+  for (const char* n : {"S", "T", "L", "R", "Q"}) {
+    REQUIRE(m.add_marker(n) == core::Status::kOk);
+  }
+  m.noise_mm = 0.3F;
+  const std::vector<Vec3f> p = pelvis_scene(0);
+  const auto add = [&](MarkerIndex a, MarkerIndex b, float std_mm) {
+    REQUIRE(m.add_constraint(a, b, (p[a] - p[b]).norm(), std_mm) == core::Status::kOk);
+  };
+  add(0, 1, 0.5F);
+  add(0, 2, 10.0F);
+  add(1, 2, 10.0F);
+  add(0, 3, 10.0F);
+  add(1, 3, 10.0F);
+  add(2, 3, 0.5F);
+  add(2, 4, 0.5F);
+  add(0, 4, 10.0F);
+  m.extent_mm = 500.0F;
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("a point that two hidden markers fit alike is not given to the nearer prediction",
+          "[engine][identify]") {
+  // R comes back alone and anonymous: the distances to S and T fit L and R alike, and L's
+  // prediction is the nearer (but not by half). The engine leaves the point unlabeled rather
+  // than give it to L (without ambiguous_take L takes it from frame 60 on), until Q is seen
+  // again (frame 70): its tight distance to L tells them apart, and R takes its point.
+  Run r;
+  REQUIRE(r.engine->configure(pelvis_model(), config200()) == core::Status::kOk);
+  FrameBuilder fb(5);
+  fb.ids.assign(5, 0);
+  int l_on_r = 0;
+  int r_right = 0;
+  for (int f = 0; f < 80; ++f) {
+    fb.hidden[2] = f >= 20;
+    fb.hidden[3] = f >= 20 && f < 60;
+    fb.hidden[4] = f >= 20 && f < 70;
+    r.step(fb, pelvis_scene(f));
+    INFO("frame " << f);
+    if (f < 20) {
+      REQUIRE(r.correct(2));
+      REQUIRE(r.correct(3));
+    }
+    const int p = r.engine->assigned_point(2);
+    l_on_r += (f >= 60 && p >= 0 && r.truth[static_cast<std::size_t>(p)] == 3) ? 1 : 0;
+    r_right += (f >= 60 && r.correct(3)) ? 1 : 0;
+  }
+  CHECK(l_on_r == 0);
+  CHECK(r.correct(3));
+  CHECK(r_right >= 8);
+}
+
 TEST_CASE("scratch identifier rejects the mirror image of a rigid cluster", "[engine][scratch]") {
   Scene s;
   s.marker_count = 5;
