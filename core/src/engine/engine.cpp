@@ -71,6 +71,16 @@ constexpr float kCandidatePredGates = 4.0F;
 // bar's two markers, both hidden, deferred for 2-4 frames); 0.8 left seed 11 as it was.
 constexpr float kAmbiguousNearer = 0.5F;
 constexpr float kNoPrediction = 1.0e9F;
+// far_from_hidden_mates. Over fault seeds 1-16 (docs/ENGINE.md, step 9): the serve's seed 4
+// 98.94 -> 99.55 %, no other seed of the four recordings or the arm changed. The predictions
+// of mates hidden longer are too far off to rule anything out (a foot hidden 1.1 s, 1.5 m
+// off): with 1 s seed 10 was unchanged and seed 4 99.51 %, with 0.5 s seed 4 unchanged; a
+// gate without the floor dropped a wrist whose hand, measured the frame before, was
+// predicted 49 mm off at 50 Hz (seed 10 99.83 -> 98.33 %); for markers with a prediction of
+// their own the rule dropped seed 6 to 97.54 %.
+constexpr float kMatePredMaxAgeS = 0.75F;
+constexpr float kMatePredGates = 2.0F;
+constexpr float kMatePredFloorMm = 50.0F;
 // A chirality sees the mirror image (or the right one) beyond this share of its learned
 // minimum magnitude: noise and skin motion of a few millimetres stay inside.
 constexpr float kChiralityMargin = 0.5F;
@@ -1632,6 +1642,30 @@ void Engine::push_late(std::size_t m, std::size_t candidate, int frames_back) no
   (void)corrections_.push_back(lc);
 }
 
+bool Engine::far_from_hidden_mates(std::size_t m, const Vec3f& cp,
+                                   const std::int16_t* pom) const noexcept {
+  // A lost marker (no prediction of its own) placed by loose distances: its tight neighbours
+  // that are hidden but still predicted (hidden at most kMatePredMaxAgeS) say where it can be.
+  // The candidate is out when its distance to such a prediction misses the constraint by more
+  // than the tolerance plus kMatePredGates x the neighbour's gate (at least kMatePredFloorMm).
+  // Case: the serve's seed 4, RASI (lost 118 frames, only T10 measured of its neighbours) took
+  // RFRM's point, 367 mm further from LASI's prediction (hidden 34 frames) than the pelvis
+  // allows, and the arm's markers shifted along for 60 frames.
+  const auto max_age = static_cast<int>(kMatePredMaxAgeS * config_.rate_hz);
+  for (const Neighbor& nb : adj_[m]) {
+    const Track& o = tracks_[nb.other];
+    if (o.point >= 0 || pom[nb.other] >= 0 || o.src == PredictionSource::kNone ||
+        nb.tol_mm > kTightTolMm || o.since_meas > max_age) {
+      continue;
+    }
+    const float miss = std::fabs((cp - o.pred_mm).norm() - nb.mean_mm);
+    if (miss > nb.tol_mm + kMatePredGates * std::max(o.gate_mm, kMatePredFloorMm)) {
+      return true;
+    }
+  }
+  return false;
+}
+
 bool Engine::ambiguous_take(std::size_t m, std::size_t k, const Vec3f& cp,
                             const std::int16_t* pom) const noexcept {
   // A take on loose distances only (no tight neighbour measured) is left for a later frame
@@ -1730,6 +1764,9 @@ void Engine::identify_candidates() noexcept {
         if (t.src != PredictionSource::kNone &&
             (cp - t.pred_mm).norm() > kCandidatePredGates * t.gate_mm) {
           continue;  // fits the distances but not where the marker can be: a ghost near a mate
+        }
+        if (t.src == PredictionSource::kNone && far_from_hidden_mates(m, cp, pom.data())) {
+          continue;  // a lost marker on a point its hidden mates cannot be beside
         }
         if (ambiguous_take(m, k, cp, pom.data())) {
           continue;  // another hidden marker fits as well (the serve's RASI on LASI's point)

@@ -842,6 +842,60 @@ TEST_CASE("a point that two hidden markers fit alike is not given to the nearer 
   CHECK(r_right >= 8);
 }
 
+TEST_CASE("a lost marker does not take a point its hidden mate cannot be beside",
+          "[engine][identify][ghost]") {
+  // A (0) is always seen; M (1) is 200 mm from A (loose, std 10 mm) and 30 mm from N (2,
+  // tight). M is hidden from frame 20 and lost from frame 41 (predictions for 20 frames); N
+  // is hidden from frame 55 and predicted up to frame 75. From frame 60 a reflection sits 200 mm
+  // from A on the other side: it fits M's one measured distance, but lies 370 mm further from N's
+  // prediction than M can be. Without far_from_hidden_mates the lost M takes it.
+  const auto scene = [](int f) {
+    const Vec3f a(400.0F + 0.2F * static_cast<float>(f), 300.0F, 800.0F);
+    return std::vector<Vec3f>{a, a + Vec3f(200.0F, 0.0F, 0.0F), a + Vec3f(200.0F, 30.0F, 0.0F)};
+  };
+  core::engine::MarkerModel model;
+  for (const char* n : {"A", "M", "N"}) {
+    REQUIRE(model.add_marker(n) == core::Status::kOk);
+  }
+  model.noise_mm = 0.3F;
+  REQUIRE(model.add_constraint(0, 1, 200.0F, 10.0F) == core::Status::kOk);
+  REQUIRE(model.add_constraint(1, 2, 30.0F, 0.5F) == core::Status::kOk);
+  REQUIRE(model.add_constraint(0, 2, (scene(0)[2] - scene(0)[0]).norm(), 10.0F) ==
+          core::Status::kOk);
+  model.extent_mm = 300.0F;
+  Run r;
+  EngineConfig cfg = config200();
+  cfg.max_predict_frames = 20;
+  REQUIRE(r.engine->configure(model, cfg) == core::Status::kOk);
+  FrameBuilder fb(3);
+  fb.ids.assign(3, 0);
+  int on_ghost = 0;
+  for (int f = 0; f < 75; ++f) {
+    fb.hidden[1] = f >= 20;
+    fb.hidden[2] = f >= 55;
+    fb.ghosts.clear();
+    if (f >= 60) {
+      fb.ghosts.push_back(scene(f)[0] + Vec3f(-200.0F, 0.0F, 0.0F));
+    }
+    r.step(fb, scene(f));
+    INFO("frame " << f);
+    if (f < 20) {
+      REQUIRE(r.correct(1));
+      REQUIRE(r.correct(2));
+    }
+    REQUIRE(r.correct(0));
+    if (f == 45) {
+      REQUIRE(r.engine->prediction_source(1) == core::engine::PredictionSource::kNone);
+    }
+    if (f >= 60) {
+      REQUIRE(r.engine->prediction_source(2) != core::engine::PredictionSource::kNone);
+    }
+    const int p = r.engine->assigned_point(1);
+    on_ghost += (p >= 0 && r.truth[static_cast<std::size_t>(p)] < 0) ? 1 : 0;
+  }
+  CHECK(on_ghost == 0);
+}
+
 TEST_CASE("scratch identifier rejects the mirror image of a rigid cluster", "[engine][scratch]") {
   Scene s;
   s.marker_count = 5;

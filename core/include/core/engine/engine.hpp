@@ -332,6 +332,8 @@ class Engine {
   /// Whether marker m was measured while candidate k already had its points: then the
   /// candidate is another point (a ghost beside it), not m reappearing.
   [[nodiscard]] bool coexisted(std::size_t m, std::size_t k) const noexcept;
+  [[nodiscard]] bool far_from_hidden_mates(std::size_t m, const Vec3f& cp,
+                                           const std::int16_t* pom) const noexcept;
   [[nodiscard]] bool ambiguous_take(std::size_t m, std::size_t k, const Vec3f& cp,
                                     const std::int16_t* pom) const noexcept;
   /// Where candidate c's next point is expected (its last point plus its velocity).
