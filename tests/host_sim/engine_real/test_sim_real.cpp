@@ -202,7 +202,8 @@ TEST_CASE("a point a hidden marker took that fits a lost neighbour goes to the n
   // swap > 10 frames; 99.47 % and 4 without), the walk's seed 4 (99.87 %; 99.76 % without).
   // A provisional marker followed since is checked too (stronger evidence, the point in the
   // neighbour's gate): the serve's seed 3, LWRB on LWRA's point, 98.96 % and 2 swaps > 10
-  // frames (98.63 % and 4 without).
+  // frames (98.63 % and 4 without); with the summed swap evidence of a re-acquired pair (RWRB
+  // on RFIN's point for 86 frames) 99.71 % and 1.
   {
     const engine::SimResult r =
         simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
@@ -216,8 +217,8 @@ TEST_CASE("a point a hidden marker took that fits a lost neighbour goes to the n
         simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
                  engine::FaultProfile{}, 0, 0, 0, /*seed=*/3)
             .result;
-    CHECK(r.accuracy >= 0.9890);
-    CHECK(r.long_swaps <= 2);
+    CHECK(r.accuracy >= 0.9965);
+    CHECK(r.long_swaps <= 1);
   }
   {
     const engine::SimResult r = simulate(
@@ -226,6 +227,24 @@ TEST_CASE("a point a hidden marker took that fits a lost neighbour goes to the n
                                     engine::FaultProfile{}, 0, 0, 0, /*seed=*/4)
                                     .result;
     CHECK(r.accuracy >= 0.9982);
+  }
+}
+
+TEST_CASE("a hidden marker does not take a point another fits as well or its mates rule out",
+          "[sim][real][identify]") {
+  // The serve's seed 11: RASI (the rest of the pelvis hidden) took LASI's point on the two
+  // distances to the sternum and T10, which fit either side (99.85 %, no swap > 10 frames;
+  // 99.50 % and 1 without ambiguous_take). Seed 4: the lost RASI took RFRM's point, 367 mm
+  // further from LASI's prediction than the pelvis allows (99.55 %, no swap > 10 frames;
+  // 98.94 % and 2 without far_from_hidden_mates).
+  for (const std::uint64_t seed : {11U, 4U}) {
+    INFO("seed " << seed);
+    const engine::SimResult r =
+        simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
+                 engine::FaultProfile{}, 0, 0, 0, seed)
+            .result;
+    CHECK(r.accuracy >= (seed == 11U ? 0.9975 : 0.9945));
+    CHECK(r.long_swaps == 0);
   }
 }
 
