@@ -10,6 +10,11 @@ float ramp(std::size_t gap, std::size_t j) noexcept {
   return static_cast<float>(gap + 1 - j) / static_cast<float>(gap + 1);
 }
 
+// The same from `from` frames back (a jump inside the gap) to the reappearance, 0 before.
+float ramp_from(std::size_t from, std::size_t j) noexcept {
+  return j <= from ? ramp(from, j) : 0.0F;
+}
+
 }  // namespace
 
 Status LaggedEngine::configure(const MarkerModel& model, const EngineConfig& config,
@@ -164,8 +169,8 @@ void LaggedEngine::apply_exchange(std::size_t a, std::size_t b) noexcept {
 }
 
 void LaggedEngine::hermite_blend(std::size_t m, std::size_t late, std::size_t gap,
-                                 const Vec3f& before2, const Vec3f& before, const Vec3f& data,
-                                 const Vec3f& err) noexcept {
+                                 std::size_t ramp_frames, const Vec3f& before2, const Vec3f& before,
+                                 const Vec3f& data, const Vec3f& err) noexcept {
   // Every gap frame holds a prediction. c_j: the prediction corrected by the error at the
   // reappearance (growing linearly over the gap). h_j: the cubic Hermite curve between the
   // two measured ends, with the measured velocity at the start and the corrected prediction's
@@ -173,9 +178,10 @@ void LaggedEngine::hermite_blend(std::size_t m, std::size_t late, std::size_t ga
   // + k^2 + s^2): a prediction that met the reappearance closely (a rigid or neighbour fit)
   // keeps its shape; one that drifted (own history on a curved path) gives way to the curve.
   // s: the prediction's first gap frame against the measured start extrapolated one frame.
+  // After a jump inside the gap (ramp_frames < gap) the correction grows from the jump.
   const float span = static_cast<float>(gap + 1);
   const auto corrected = [&](std::size_t j) {
-    return Vec3f(ring_[slot_back(late + j)].markers[m].pos_mm + ramp(gap, j) * err);
+    return Vec3f(ring_[slot_back(late + j)].markers[m].pos_mm + ramp_from(ramp_frames, j) * err);
   };
   const Vec3f v0 = (before - before2) * span;  // per gap span (the curve's unit of time)
   const Vec3f v1 = (data - corrected(1)) * span;
@@ -216,9 +222,9 @@ Vec3f LaggedEngine::reappearance_error(std::size_t m, std::size_t late, const Ve
   return (ex - err).norm() > kJumpMm && ex.squaredNorm() < err.squaredNorm() ? ex : err;
 }
 
-void LaggedEngine::remove_jumps(std::size_t m, std::size_t late, std::size_t gap,
-                                const Vec3f& before, const Vec3f& pred, const Vec3f& data,
-                                Vec3f* err) noexcept {
+LaggedEngine::Jump LaggedEngine::remove_jumps(std::size_t m, std::size_t late, std::size_t gap,
+                                              const Vec3f& before, const Vec3f& pred,
+                                              const Vec3f& data, Vec3f* err) noexcept {
   // Inside the gap the held predictions may jump too (the arm's UA: 22 mm in one frame at
   // 200 Hz, from a neighbour fit, after 14 frames within 4.4 mm of the truth). Each step
   // further than kJumpMm from the extrapolation of the two samples before it is taken out
@@ -231,10 +237,16 @@ void LaggedEngine::remove_jumps(std::size_t m, std::size_t late, std::size_t gap
   Vec3f p1 = q[gap];
   Vec3f shift = Vec3f::Zero();
   bool jumped = false;
+  Jump first;
   for (std::size_t j = gap - 1; j >= 1; --j) {
     Vec3f c = ring_[slot_back(late + j)].markers[m].pos_mm + shift;
     const Vec3f ex = p1 + (p1 - p2);
-    if ((c - ex).norm() > kJumpMm) {
+    const float step = (c - ex).norm();
+    if (step > kJumpMm) {
+      if (first.at == 0) {
+        first.at = j;
+        first.mm = step;
+      }
       shift += ex - c;
       c = ex;
       jumped = true;
@@ -251,12 +263,13 @@ void LaggedEngine::remove_jumps(std::size_t m, std::size_t late, std::size_t gap
   }
   const Vec3f e = data - at_data;
   if (!jumped || e.squaredNorm() >= err->squaredNorm()) {
-    return;
+    return Jump{};
   }
   for (std::size_t j = 1; j <= gap; ++j) {
     ring_[slot_back(late + j)].markers[m].pos_mm = q[j];
   }
   *err = e;
+  return first;
 }
 
 void LaggedEngine::close_gaps(std::size_t slot) noexcept {
@@ -319,11 +332,18 @@ void LaggedEngine::close_gaps(std::size_t slot) noexcept {
       for (std::size_t j = 1; j <= gap && all_predicted; ++j) {
         all_predicted = ring_[slot_back(late + j)].markers[m].state == MarkerState::kPredicted;
       }
+      Jump jump;
       if (all_predicted && have_before) {
-        remove_jumps(m, late, gap, before, pred, data, &err);
+        jump = remove_jumps(m, late, gap, before, pred, data, &err);
       }
-      if (all_predicted && have_before2) {
-        hermite_blend(m, late, gap, b2.pos_mm, before, data, err);
+      if (jump.at > 0 && jump.mm > kBigJumpMm) {
+        for (std::size_t j = 1; j <= gap; ++j) {
+          MarkerSample& gs = ring_[slot_back(late + j)].markers[m];
+          gs.pos_mm += ramp_from(jump.at, j) * err;
+          gs.state = MarkerState::kInterpolated;
+        }
+      } else if (all_predicted && have_before2) {
+        hermite_blend(m, late, gap, jump.at > 0 ? jump.at : gap, b2.pos_mm, before, data, err);
       } else {
         for (std::size_t j = 1; j <= gap; ++j) {
           // j frames back from the reappearance; weight of the correction there.

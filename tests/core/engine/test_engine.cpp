@@ -1697,21 +1697,29 @@ TEST_CASE("lag N takes a jump of the held predictions out before closing the gap
   s.bodies = {b};
   // Distances of 8 mm spread (the slide fits them); the scratch search needs them.
   const core::engine::MarkerModel model = model_of(s, true, true, 0.3F, 8.0F);
+  const int jump_at = GENERATE(66, 74);
+  // With a 20 mm slide the jump inside the gap is larger than kBigJumpMm, and marker 0 slides
+  // on by 5 mm in frames 66-74, which the layout fit does not see: the correction grows from
+  // the jump only, and the exact predictions before it stay exact (without kBigJumpMm, the
+  // Hermite blend: 0.21 mm; the correction over the whole gap: more).
+  const float slide_mm = GENERATE(15.0F, 20.0F);
+  const float late_mm = slide_mm > 15.0F && jump_at < 74 ? 5.0F : 0.0F;
   const auto positions = [&](int f) {
     std::vector<Vec3f> p = s.positions(f);
-    const float slide = 15.0F * std::clamp(static_cast<float>(f - 10) / 30.0F, 0.0F, 1.0F);
+    const float slide = slide_mm * std::clamp(static_cast<float>(f - 10) / 30.0F, 0.0F, 1.0F) +
+                        late_mm * std::clamp(static_cast<float>(f - 66) / 8.0F, 0.0F, 1.0F);
     const float a = b.spin_rad_per_frame * static_cast<float>(f);
     p[0] += Eigen::AngleAxisf(a, Vec3f::UnitZ()).toRotationMatrix() * Vec3f(-slide, 0, 0);
     return p;
   };
-  const int jump_at = GENERATE(66, 74);
   // Lag 14: the 14-frame gap is held but not the measured sample before it, so only the check
   // at the reappearance applies (the jump inside the gap needs that sample).
   const int lag = GENERATE(0, 14, 20);
   if (lag == 14 && jump_at < 74) {
     return;
   }
-  INFO("lag " << lag << ", mates 1 and 2 hidden from frame " << jump_at);
+  INFO("lag " << lag << ", mates 1 and 2 hidden from frame " << jump_at << ", slide " << slide_mm
+              << " mm");
   auto le = std::make_unique<core::engine::LaggedEngine>();
   REQUIRE(le->configure(model, config200(), lag) == core::Status::kOk);
   FrameBuilder fb(6);
@@ -1743,6 +1751,10 @@ TEST_CASE("lag N takes a jump of the held predictions out before closing the gap
   }
   INFO("worst error before the jump " << worst_before << " mm, after " << worst_after << " mm");
   CHECK(worst_before < 1.0F);
+  if (lag == 20 && late_mm > 0.0F) {
+    CHECK(worst_before < 0.05F);
+    CHECK(worst_after < 1.0F);
+  }
   if (lag == 0 && jump_at < 74) {
     CHECK(worst_after > 12.0F);
   }

@@ -38,6 +38,15 @@ inline constexpr float kHermiteBlendMm = 10.0F;
 /// better than 5 and 20 mm; inside the gap better than a bound growing with the rate (10 mm +
 /// 50 or 150 m/s^2 x dt^2).
 inline constexpr float kJumpMm = 10.0F;
+/// A jump inside the gap larger than this (mm): the predictions before it were from a
+/// better source (the arm's UA: within 4.4 mm for 14 frames, then a 22 mm step to a worse
+/// fit), so they are kept as they are and the correction grows from the jump to the
+/// reappearance only, with no Hermite blend (the curve is no better than the predictions
+/// kept). A smaller jump keeps the blend, with the correction growing from the jump too.
+/// Pooled over fault seeds 1-16 (docs/ENGINE.md): the arm 1.48x -> 1.68x, the sprint at lag
+/// 10 2.36x -> 2.39x; without the blend after every jump (no bound) the sprint at lag 25 fell
+/// from 2.38x to 2.16x (a drift from the gap's start with one step just over kJumpMm).
+inline constexpr float kBigJumpMm = 15.0F;
 
 class LaggedEngine {
  public:
@@ -67,11 +76,18 @@ class LaggedEngine {
   void apply_late(std::size_t m, std::size_t candidate, std::size_t frames_back) noexcept;
   void apply_exchange(std::size_t a, std::size_t b) noexcept;
   void close_gaps(std::size_t slot) noexcept;
-  void hermite_blend(std::size_t m, std::size_t late, std::size_t gap, const Vec3f& before2,
-                     const Vec3f& before, const Vec3f& data, const Vec3f& err) noexcept;
+  /// The first (oldest) jump remove_jumps took out of a gap: `at` frames back from the
+  /// reappearance (0: none inside the gap), its size.
+  struct Jump {
+    std::size_t at = 0;
+    float mm = 0.0F;
+  };
+  void hermite_blend(std::size_t m, std::size_t late, std::size_t gap, std::size_t ramp_frames,
+                     const Vec3f& before2, const Vec3f& before, const Vec3f& data,
+                     const Vec3f& err) noexcept;
   [[nodiscard]] Vec3f reappearance_error(std::size_t m, std::size_t late, const Vec3f& data,
                                          const Vec3f& err) const noexcept;
-  void remove_jumps(std::size_t m, std::size_t late, std::size_t gap, const Vec3f& before,
+  Jump remove_jumps(std::size_t m, std::size_t late, std::size_t gap, const Vec3f& before,
                     const Vec3f& pred, const Vec3f& data, Vec3f* err) noexcept;
   void emit(MarkerFrame& out) noexcept;
   [[nodiscard]] std::size_t slot_back(std::size_t k) const noexcept {
