@@ -230,7 +230,10 @@ LaggedEngine::Jump LaggedEngine::remove_jumps(std::size_t m, std::size_t late, s
   // further than kJumpMm from the extrapolation of the two samples before it is taken out
   // (every later prediction, and the engine's at the reappearance, shifted back by it); the
   // reappearance is checked the same way. The result replaces the held predictions when its
-  // error at the reappearance is the smaller.
+  // error at the reappearance is the smaller. Else a single jump inside the gap (larger than
+  // kBigJumpMm, none at the reappearance) went towards the data: the frames before it are
+  // moved by it, ramped from the measured start (the arm's UA, seed 12: 25 mm of drift, then
+  // the fit's source changed and met the truth again one frame before the reappearance).
   std::array<Vec3f, kSlots> q{};
   q[gap] = ring_[slot_back(late + gap)].markers[m].pos_mm;
   Vec3f p2 = before;
@@ -238,14 +241,18 @@ LaggedEngine::Jump LaggedEngine::remove_jumps(std::size_t m, std::size_t late, s
   Vec3f shift = Vec3f::Zero();
   bool jumped = false;
   Jump first;
+  int jumps = 0;
+  Vec3f first_step = Vec3f::Zero();
   for (std::size_t j = gap - 1; j >= 1; --j) {
     Vec3f c = ring_[slot_back(late + j)].markers[m].pos_mm + shift;
     const Vec3f ex = p1 + (p1 - p2);
     const float step = (c - ex).norm();
     if (step > kJumpMm) {
+      ++jumps;
       if (first.at == 0) {
         first.at = j;
         first.mm = step;
+        first_step = c - ex;
       }
       shift += ex - c;
       c = ex;
@@ -257,12 +264,19 @@ LaggedEngine::Jump LaggedEngine::remove_jumps(std::size_t m, std::size_t late, s
   }
   Vec3f at_data = pred + shift;
   const Vec3f ex = p1 + (p1 - p2);
-  if ((at_data - ex).norm() > kJumpMm) {
+  const bool jump_at_data = (at_data - ex).norm() > kJumpMm;
+  if (jump_at_data) {
     at_data = ex;
     jumped = true;
   }
   const Vec3f e = data - at_data;
   if (!jumped || e.squaredNorm() >= err->squaredNorm()) {
+    if (jumps == 1 && !jump_at_data && first.mm > kBigJumpMm) {
+      for (std::size_t j = first.at + 1; j <= gap; ++j) {
+        const float w = static_cast<float>(gap + 1 - j) / static_cast<float>(gap + 1 - first.at);
+        ring_[slot_back(late + j)].markers[m].pos_mm += w * first_step;
+      }
+    }
     return Jump{};
   }
   for (std::size_t j = 1; j <= gap; ++j) {

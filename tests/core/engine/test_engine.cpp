@@ -1698,16 +1698,26 @@ TEST_CASE("lag N takes a jump of the held predictions out before closing the gap
   // Distances of 8 mm spread (the slide fits them); the scratch search needs them.
   const core::engine::MarkerModel model = model_of(s, true, true, 0.3F, 8.0F);
   const int jump_at = GENERATE(66, 74);
-  // With a 20 mm slide the jump inside the gap is larger than kBigJumpMm, and marker 0 slides
-  // on by 5 mm in frames 66-74, which the layout fit does not see: the correction grows from
-  // the jump only, and the exact predictions before it stay exact (without kBigJumpMm, the
-  // Hermite blend: 0.21 mm; the correction over the whole gap: more).
-  const float slide_mm = GENERATE(15.0F, 20.0F);
-  const float late_mm = slide_mm > 15.0F && jump_at < 74 ? 5.0F : 0.0F;
+  // Kind 1: with a 20 mm slide the jump inside the gap is larger than kBigJumpMm, and marker
+  // 0 slides on by 5 mm in frames 66-74, which the layout fit does not see: the correction
+  // grows from the jump only, and the exact predictions before it stay exact (without
+  // kBigJumpMm, the Hermite blend: 0.21 mm; the correction over the whole gap: more).
+  // Kind 2: marker 0 slides back to the layout while hidden (frames 59-66): the fit from the
+  // last sight drifts 17 mm off, and the layout fit in frame 66 jumps 20 mm towards the truth,
+  // which the reappearance confirms: the frames before the jump are moved by it, ramped from
+  // the last sight (without that: 17 mm).
+  const int kind = GENERATE(0, 1, 2);
+  if (kind == 2 && jump_at == 74) {
+    return;
+  }
+  const float slide_mm = kind == 0 ? 15.0F : 20.0F;
+  const float late_mm = kind == 1 && jump_at < 74 ? 5.0F : 0.0F;
+  const float back_mm = kind == 2 ? 20.0F : 0.0F;
   const auto positions = [&](int f) {
     std::vector<Vec3f> p = s.positions(f);
     const float slide = slide_mm * std::clamp(static_cast<float>(f - 10) / 30.0F, 0.0F, 1.0F) +
-                        late_mm * std::clamp(static_cast<float>(f - 66) / 8.0F, 0.0F, 1.0F);
+                        late_mm * std::clamp(static_cast<float>(f - 66) / 8.0F, 0.0F, 1.0F) -
+                        back_mm * std::clamp(static_cast<float>(f - 59) / 7.0F, 0.0F, 1.0F);
     const float a = b.spin_rad_per_frame * static_cast<float>(f);
     p[0] += Eigen::AngleAxisf(a, Vec3f::UnitZ()).toRotationMatrix() * Vec3f(-slide, 0, 0);
     return p;
@@ -1718,8 +1728,7 @@ TEST_CASE("lag N takes a jump of the held predictions out before closing the gap
   if (lag == 14 && jump_at < 74) {
     return;
   }
-  INFO("lag " << lag << ", mates 1 and 2 hidden from frame " << jump_at << ", slide " << slide_mm
-              << " mm");
+  INFO("lag " << lag << ", mates 1 and 2 hidden from frame " << jump_at << ", kind " << kind);
   auto le = std::make_unique<core::engine::LaggedEngine>();
   REQUIRE(le->configure(model, config200(), lag) == core::Status::kOk);
   FrameBuilder fb(6);
@@ -1750,12 +1759,17 @@ TEST_CASE("lag N takes a jump of the held predictions out before closing the gap
     worst = std::max(worst, e);
   }
   INFO("worst error before the jump " << worst_before << " mm, after " << worst_after << " mm");
-  CHECK(worst_before < 1.0F);
+  if (kind == 2) {
+    CHECK(worst_before > (lag == 0 ? 12.0F : -1.0F));
+    CHECK(worst_before < (lag == 0 ? 20.0F : 1.0F));
+  } else {
+    CHECK(worst_before < 1.0F);
+  }
   if (lag == 20 && late_mm > 0.0F) {
     CHECK(worst_before < 0.05F);
     CHECK(worst_after < 1.0F);
   }
-  if (lag == 0 && jump_at < 74) {
+  if (lag == 0 && jump_at < 74 && kind < 2) {
     CHECK(worst_after > 12.0F);
   }
   if (lag > 0) {

@@ -46,6 +46,9 @@ inline constexpr float kJumpMm = 10.0F;
 /// Pooled over fault seeds 1-16 (docs/ENGINE.md): the arm 1.48x -> 1.68x, the sprint at lag
 /// 10 2.36x -> 2.39x; without the blend after every jump (no bound) the sprint at lag 25 fell
 /// from 2.38x to 2.16x (a drift from the gap's start with one step just over kJumpMm).
+/// A single jump larger than this that the reappearance confirms (it went towards the data)
+/// is spread back over the frames before it instead (remove_jumps): the arm 1.68x -> 2.18x
+/// (one case, seed 12: 9.23 -> 2.77 mm); with 10 mm the sprint at lag 10 2.39x -> 2.37x.
 inline constexpr float kBigJumpMm = 15.0F;
 
 class LaggedEngine {
