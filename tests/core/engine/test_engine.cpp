@@ -3,6 +3,7 @@
 // identification, lag-N interpolation, the no-model mode.
 #include <algorithm>
 #include <catch2/catch.hpp>
+#include <initializer_list>
 #include <memory>
 #include <random>
 
@@ -704,24 +705,32 @@ std::vector<Vec3f> hand_scene(int f) {
           o + Vec3f(100.0F, 0.0F, 0.0F), o + Vec3f(103.4F, 15.0F, 0.0F)};
 }
 
-core::engine::MarkerModel hand_model() {
+struct Pair {
+  MarkerIndex a;
+  MarkerIndex b;
+  float std_mm;
+};
+
+// A model of named markers (noise 0.3 mm) whose constraints' means are the distances in `p`.
+core::engine::MarkerModel pairs_model(std::initializer_list<const char*> names,
+                                      const std::vector<Vec3f>& p,
+                                      std::initializer_list<Pair> pairs, float extent_mm) {
   core::engine::MarkerModel m;
-  for (const char* n : {"W1", "W2", "W3", "B", "F"}) {
+  for (const char* n : names) {
     REQUIRE(m.add_marker(n) == core::Status::kOk);
   }
   m.noise_mm = 0.3F;
-  const std::vector<Vec3f> p = hand_scene(0);
-  const auto add = [&](MarkerIndex a, MarkerIndex b, float std_mm) {
-    REQUIRE(m.add_constraint(a, b, (p[a] - p[b]).norm(), std_mm) == core::Status::kOk);
-  };
-  add(0, 1, 0.5F);
-  add(0, 2, 0.5F);
-  add(1, 2, 0.5F);
-  add(0, 3, 2.0F);
-  add(0, 4, 2.0F);
-  add(3, 4, 2.0F);
-  m.extent_mm = 200.0F;
+  for (const Pair& q : pairs) {
+    REQUIRE(m.add_constraint(q.a, q.b, (p[q.a] - p[q.b]).norm(), q.std_mm) == core::Status::kOk);
+  }
+  m.extent_mm = extent_mm;
   return m;
+}
+
+core::engine::MarkerModel hand_model() {
+  return pairs_model(
+      {"W1", "W2", "W3", "B", "F"}, hand_scene(0),
+      {{0, 1, 0.5F}, {0, 2, 0.5F}, {1, 2, 0.5F}, {0, 3, 2.0F}, {0, 4, 2.0F}, {3, 4, 2.0F}}, 200.0F);
 }
 
 }  // namespace
@@ -788,25 +797,16 @@ std::vector<Vec3f> pelvis_scene(int f) {
 }
 
 core::engine::MarkerModel pelvis_model() {
-  core::engine::MarkerModel m;
-  for (const char* n : {"S", "T", "L", "R", "Q"}) {
-    REQUIRE(m.add_marker(n) == core::Status::kOk);
-  }
-  m.noise_mm = 0.3F;
-  const std::vector<Vec3f> p = pelvis_scene(0);
-  const auto add = [&](MarkerIndex a, MarkerIndex b, float std_mm) {
-    REQUIRE(m.add_constraint(a, b, (p[a] - p[b]).norm(), std_mm) == core::Status::kOk);
-  };
-  add(0, 1, 0.5F);
-  add(0, 2, 10.0F);
-  add(1, 2, 10.0F);
-  add(0, 3, 10.0F);
-  add(1, 3, 10.0F);
-  add(2, 3, 0.5F);
-  add(2, 4, 0.5F);
-  add(0, 4, 10.0F);
-  m.extent_mm = 500.0F;
-  return m;
+  return pairs_model({"S", "T", "L", "R", "Q"}, pelvis_scene(0),
+                     {{0, 1, 0.5F},
+                      {0, 2, 10.0F},
+                      {1, 2, 10.0F},
+                      {0, 3, 10.0F},
+                      {1, 3, 10.0F},
+                      {2, 3, 0.5F},
+                      {2, 4, 0.5F},
+                      {0, 4, 10.0F}},
+                     500.0F);
 }
 
 }  // namespace
@@ -853,16 +853,8 @@ TEST_CASE("a lost marker does not take a point its hidden mate cannot be beside"
     const Vec3f a(400.0F + 0.2F * static_cast<float>(f), 300.0F, 800.0F);
     return std::vector<Vec3f>{a, a + Vec3f(200.0F, 0.0F, 0.0F), a + Vec3f(200.0F, 30.0F, 0.0F)};
   };
-  core::engine::MarkerModel model;
-  for (const char* n : {"A", "M", "N"}) {
-    REQUIRE(model.add_marker(n) == core::Status::kOk);
-  }
-  model.noise_mm = 0.3F;
-  REQUIRE(model.add_constraint(0, 1, 200.0F, 10.0F) == core::Status::kOk);
-  REQUIRE(model.add_constraint(1, 2, 30.0F, 0.5F) == core::Status::kOk);
-  REQUIRE(model.add_constraint(0, 2, (scene(0)[2] - scene(0)[0]).norm(), 10.0F) ==
-          core::Status::kOk);
-  model.extent_mm = 300.0F;
+  const core::engine::MarkerModel model =
+      pairs_model({"A", "M", "N"}, scene(0), {{0, 1, 10.0F}, {1, 2, 0.5F}, {0, 2, 10.0F}}, 300.0F);
   Run r;
   EngineConfig cfg = config200();
   cfg.max_predict_frames = 20;
