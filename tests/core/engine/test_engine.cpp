@@ -1698,12 +1698,15 @@ TEST_CASE("lag N takes a jump of the held predictions out before closing the gap
   // last sight drifts 17 mm off, and the layout fit in frame 66 jumps 20 mm towards the truth,
   // which the reappearance confirms: the frames before the jump are moved by it, ramped from
   // the last sight (without that: 17 mm).
-  const int kind = GENERATE(0, 1, 2);
-  if (kind == 2 && jump_at == 74) {
+  // Kind 3: as kind 1 with a 12 mm slide, a jump below kBigJumpMm: the Hermite blend stays,
+  // with the correction ramped from the jump (0.20 mm before the jump; 1.89 mm with the
+  // correction over the whole gap).
+  const int kind = GENERATE(0, 1, 2, 3);
+  if (kind >= 2 && jump_at == 74) {
     return;
   }
-  const float slide_mm = kind == 0 ? 15.0F : 20.0F;
-  const float late_mm = kind == 1 && jump_at < 74 ? 5.0F : 0.0F;
+  const float slide_mm = kind == 0 ? 15.0F : (kind == 3 ? 12.0F : 20.0F);
+  const float late_mm = (kind == 1 || kind == 3) && jump_at < 74 ? 5.0F : 0.0F;
   const float back_mm = kind == 2 ? 20.0F : 0.0F;
   const auto positions = [&](int f) {
     std::vector<Vec3f> p = s.positions(f);
@@ -1758,7 +1761,7 @@ TEST_CASE("lag N takes a jump of the held predictions out before closing the gap
     CHECK(worst_before < 1.0F);
   }
   if (lag == 20 && late_mm > 0.0F) {
-    CHECK(worst_before < 0.05F);
+    CHECK(worst_before < (kind == 1 ? 0.05F : 0.5F));
     CHECK(worst_after < 1.0F);
   }
   if (lag == 0 && jump_at < 74 && kind < 2) {
