@@ -52,13 +52,14 @@ constexpr float kInnovAlpha = 0.05F;  // EWMA weight of the innovation mean squa
 constexpr std::size_t kMaxSwapChecks = 8;
 // Evidence for a pair with fewer than three other measured constraints (repair_swaps (c)),
 // summed CUSUM-style over the frames: each frame adds the misfit gained by the exchange less
-// this drift, and the pair is exchanged at a total of config swap_evidence (2). Only while one of
+// this drift, and the pair is exchanged at a total of config swap_evidence (1). Only while one of
 // the two is provisional (re-acquired within provisional_frames), where a wrong re-acquisition
 // starts a swap. Tennis seed 3 (RWRB took RFIN's point at its reappearance, RFRM hidden: one other
 // distance each, misfit 0.2-0.6 against 0.0 exchanged for 10 frames, swapped for 86 frames):
-// 99.05 -> 99.71 %. Without the provisional condition seed 14's LWRA / LWRB, correctly
-// labeled, were exchanged back and forth (one distance each favoured the exchange, 1.9
-// against 0.3) and seed 1's RELB / RFRM once (99.87 -> 98.05 %).
+// 99.05 -> 99.74 % (99.71 % with a total of 2, 99.73 % with 1.5; 0.5 exchanged a pair of
+// seed 13 wrongly, 99.90 -> 99.73 %). Without the provisional condition seed 14's LWRA / LWRB,
+// correctly labeled, were exchanged back and forth (one distance each favoured the exchange,
+// 1.9 against 0.3) and seed 1's RELB / RFRM once (99.87 -> 98.05 %).
 constexpr float kSwapEvidenceDrift = 0.05F;
 // A candidate identified by the distance structure must also lie within this many gates of
 // the hidden marker's prediction (a ghost near a mate fits the distances elsewhere). Measured

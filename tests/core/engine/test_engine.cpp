@@ -773,7 +773,7 @@ TEST_CASE("a re-acquired pair with one other distance each is exchanged on summe
     if (evidence) {
       CHECK(r.correct(3));
       CHECK(r.correct(4));
-      CHECK(crosswise <= 6);
+      CHECK(crosswise <= 4);
       CHECK(relabels >= 1U);
     } else {
       CHECK(crosswise > 30);

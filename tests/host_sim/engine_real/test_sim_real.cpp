@@ -203,7 +203,7 @@ TEST_CASE("a point a hidden marker took that fits a lost neighbour goes to the n
   // A provisional marker followed since is checked too (stronger evidence, the point in the
   // neighbour's gate): the serve's seed 3, LWRB on LWRA's point, 98.96 % and 2 swaps > 10
   // frames (98.63 % and 4 without); with the summed swap evidence of a re-acquired pair (RWRB
-  // on RFIN's point for 86 frames) 99.71 % and 1.
+  // on RFIN's point for 86 frames) 99.74 % and none.
   {
     const engine::SimResult r =
         simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
@@ -218,7 +218,7 @@ TEST_CASE("a point a hidden marker took that fits a lost neighbour goes to the n
                  engine::FaultProfile{}, 0, 0, 0, /*seed=*/3)
             .result;
     CHECK(r.accuracy >= 0.9965);
-    CHECK(r.long_swaps <= 1);
+    CHECK(r.long_swaps == 0);
   }
   {
     const engine::SimResult r = simulate(

@@ -142,7 +142,7 @@ struct EngineConfig {
   float pair_swap_gain = 3.0F;
   /// ... and for a pair with fewer than three other measured constraints, one of them
   /// provisional: the gains of the frames, less 0.05 each, summed (CUSUM) up to this (0 = off).
-  float swap_evidence = 2.0F;
+  float swap_evidence = 1.0F;
   /// Work budget of one identification from scratch (distance checks; start-up, total loss).
   std::uint32_t scratch_budget = 10000000;
   /// Work of that search per step (0 = the whole search in the step that starts it, the
