@@ -1645,7 +1645,7 @@ void Engine::push_late(std::size_t m, std::size_t candidate, int frames_back) no
 
 bool Engine::far_from_hidden_mates(std::size_t m, const Vec3f& cp,
                                    const std::int16_t* pom) const noexcept {
-  // A lost marker (no prediction of its own) placed by loose distances: its tight neighbours
+  // A lost marker (no prediction of its own) placed by the structure: its tight neighbours
   // that are hidden but still predicted (hidden at most kMatePredMaxAgeS) say where it can be.
   // The candidate is out when its distance to such a prediction misses the constraint by more
   // than the tolerance plus kMatePredGates x the neighbour's gate (at least kMatePredFloorMm).
