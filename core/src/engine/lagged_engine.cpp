@@ -273,8 +273,8 @@ LaggedEngine::Jump LaggedEngine::remove_jumps(std::size_t m, std::size_t late, s
   if (!jumped || e.squaredNorm() >= err->squaredNorm()) {
     if (jumps == 1 && !jump_at_data && first.mm > kBigJumpMm) {
       for (std::size_t j = first.at + 1; j <= gap; ++j) {
-        const float w = static_cast<float>(gap + 1 - j) / static_cast<float>(gap + 1 - first.at);
-        ring_[slot_back(late + j)].markers[m].pos_mm += w * first_step;
+        ring_[slot_back(late + j)].markers[m].pos_mm +=
+            ramp(gap - first.at, j - first.at) * first_step;
       }
     }
     return Jump{};
@@ -350,23 +350,18 @@ void LaggedEngine::close_gaps(std::size_t slot) noexcept {
       if (all_predicted && have_before) {
         jump = remove_jumps(m, late, gap, before, pred, data, &err);
       }
-      if (jump.at > 0 && jump.mm > kBigJumpMm) {
-        for (std::size_t j = 1; j <= gap; ++j) {
-          MarkerSample& gs = ring_[slot_back(late + j)].markers[m];
-          gs.pos_mm += ramp_from(jump.at, j) * err;
-          gs.state = MarkerState::kInterpolated;
-        }
-      } else if (all_predicted && have_before2) {
-        hermite_blend(m, late, gap, jump.at > 0 ? jump.at : gap, b2.pos_mm, before, data, err);
+      // After a jump inside the gap the correction grows from the jump (kBigJumpMm).
+      const std::size_t ramp_frames = jump.at > 0 ? jump.at : gap;
+      if (all_predicted && have_before2 && !(jump.at > 0 && jump.mm > kBigJumpMm)) {
+        hermite_blend(m, late, gap, ramp_frames, b2.pos_mm, before, data, err);
       } else {
         for (std::size_t j = 1; j <= gap; ++j) {
           // j frames back from the reappearance; weight of the correction there.
           MarkerSample& gs = ring_[slot_back(late + j)].markers[m];
-          const float w = ramp(gap, j);
           if (gs.state == MarkerState::kPredicted && have_pred) {
-            gs.pos_mm += w * err;
+            gs.pos_mm += ramp_from(ramp_frames, j) * err;
           } else if (have_before) {
-            gs.pos_mm = before + w * (data - before);
+            gs.pos_mm = before + ramp(gap, j) * (data - before);
           } else {
             continue;
           }

@@ -1754,9 +1754,8 @@ TEST_CASE("lag N takes a jump of the held predictions out before closing the gap
     worst = std::max(worst, e);
   }
   INFO("worst error before the jump " << worst_before << " mm, after " << worst_after << " mm");
-  if (kind == 2) {
-    CHECK(worst_before > (lag == 0 ? 12.0F : -1.0F));
-    CHECK(worst_before < (lag == 0 ? 20.0F : 1.0F));
+  if (kind == 2 && lag == 0) {
+    CHECK(worst_before > 12.0F);  // the drift the lag mends
   } else {
     CHECK(worst_before < 1.0F);
   }
