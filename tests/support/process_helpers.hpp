@@ -61,16 +61,45 @@ inline bool udp_bound(std::uint16_t port) {
   return slurp("/proc/net/udp").find(want) != std::string::npos;
 }
 
+/// Whether port is free for UDP and TCP on 127.0.0.1 at this moment.
+inline bool loopback_port_free(std::uint16_t port) {
+  for (const int type : {SOCK_DGRAM, SOCK_STREAM}) {
+    const int fd = ::socket(AF_INET, type, 0);
+    REQUIRE(fd >= 0);
+    sockaddr_in sa{};
+    sa.sin_family = AF_INET;
+    sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    sa.sin_port = htons(port);
+    const bool ok = ::bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) == 0;
+    ::close(fd);
+    if (!ok) {
+      return false;
+    }
+  }
+  return true;
+}
+
+/// A loopback port that is free now and that the kernel will not hand to anyone's unbound
+/// socket while the test runs: it lies below the ephemeral range (Linux default 32768-60999),
+/// so only an explicit bind can take it. Each test process draws from its own block of 16
+/// (chosen by pid) and walks on into the next blocks, so tests running side by side (ctest -j)
+/// do not pick the same port; a port found taken is skipped. (A port from the kernel, bind to 0
+/// and close, can be handed to another process's socket before the daemon binds it.)
 inline std::uint16_t free_port() {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in sa{};
-  sa.sin_family = AF_INET;
-  sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  REQUIRE(::bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) == 0);
-  socklen_t len = sizeof sa;
-  getsockname(fd, reinterpret_cast<sockaddr*>(&sa), &len);
-  ::close(fd);
-  return ntohs(sa.sin_port);
+  constexpr unsigned kFirst = 20000;
+  constexpr unsigned kBlocks = 750;  // 20000 .. 31999
+  constexpr unsigned kBlock = 16;
+  constexpr unsigned kSpan = kBlocks * kBlock;
+  static unsigned next = 0;  // this process's ports handed out or skipped so far
+  const unsigned start = (static_cast<unsigned>(::getpid()) % kBlocks) * kBlock;
+  for (unsigned tries = 0; tries < kSpan; ++tries) {
+    const auto p = static_cast<std::uint16_t>(kFirst + (start + next++) % kSpan);
+    if (loopback_port_free(p)) {
+      return p;
+    }
+  }
+  FAIL("no free loopback port in 20000-31999");
+  return 0;
 }
 
 inline bool wait_until(const std::function<bool()>& pred, int bound_ms) {

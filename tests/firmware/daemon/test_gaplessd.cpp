@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "core/protocol/wire.hpp"
+#include "process_helpers.hpp"
 
 extern char** environ;
 
@@ -96,12 +97,9 @@ struct Udp {
   }
 };
 
-std::uint16_t free_port() {
-  Udp probe;
-  return probe.port;
-}
-
 }  // namespace
+
+using test_support::free_port;
 
 TEST_CASE("gaplessd --check-config accepts the example config") {
   const Run r = run("--config " + source_dir() + "/firmware/gaplessd.example.toml --check-config");
