@@ -72,6 +72,11 @@ constexpr float kCandidatePredGates = 4.0F;
 // bar's two markers, both hidden, deferred for 2-4 frames); 0.8 left seed 11 as it was.
 constexpr float kAmbiguousNearer = 0.5F;
 constexpr float kNoPrediction = 1.0e9F;
+// ambiguous_take: a prediction of m farther than this many gates from the candidate counts as
+// none (the serve's seed 5: RTIB, its prediction 369 mm off with a 100 mm gate, took RTOE's
+// point against the heel alone, which both fit, and held it for 25 frames; 99.76 -> 99.83 %).
+// 2 gates: seed 11 99.85 -> 99.81 % (RASI, 193 mm off with a 100 mm gate, left for LASI).
+constexpr float kAmbiguousFarGates = 3.0F;
 // far_from_hidden_mates. Over fault seeds 1-16 (docs/ENGINE.md, step 9): the serve's seed 4
 // 98.94 -> 99.55 %, no other seed of the four recordings or the arm changed. The predictions
 // of mates hidden longer are too far off to rule anything out (a foot hidden 1.1 s, 1.5 m
@@ -1141,12 +1146,71 @@ void Engine::check_consistency() noexcept {
         drop = strict_fails(rbad, rchecked, rr2);
       }
     }
+    if (provisional) {
+      const std::size_t u = better_hidden_owner(m, p);
+      if (u < model_.marker_count) {
+        t.point = -1;
+        tracks_[u].point = static_cast<int>(p);
+        owner_[p] = static_cast<std::int16_t>(u);
+        continue;
+      }
+    }
     if (drop) {
       owner_[p] = -1;
       fate_[p] = PointFate::kGhost;
       t.point = -1;
     }
   }
+}
+
+std::size_t Engine::better_hidden_owner(std::size_t m, std::size_t p) const noexcept {
+  // A provisional marker's point may belong to a hidden marker that is not m's constraint
+  // neighbour but shares a measured one with it (hand_to_hidden_neighbour has m's own
+  // neighbours): two markers at similar distances from the same neighbours, e.g. a tibia and a
+  // toe marker from the ankle and the heel. That marker takes the point when its distances to
+  // the measured markers (judged without m) are at least as many, none broken, and fit with
+  // a mean squared residual a quarter of m's or less, and m's break one or are fewer. A hidden
+  // marker with a prediction must have the point inside its gate. The serve's seed 16: the
+  // hidden RTOE took the lost RTIB's point (ankle 141 mm: RTOE's 158 mm, e = -1.2; RTIB's
+  // 140 mm) and held it for 40 frames; seed 6: RTOE again, against the heel alone, while
+  // RTIB's heel and knee distances fitted.
+  const std::size_t n = model_.marker_count;
+  int cm = 0;
+  int bm = 0;
+  const float rm = pair_misfit(m, pts_[p], n, &cm, &bm);
+  if (cm == 0) {
+    return n;
+  }
+  std::array<std::uint8_t, kMaxMarkers> seen{};  // m, its neighbours, the markers judged
+  seen[m] = 1;
+  for (const Neighbor& nb : adj_[m]) {
+    seen[nb.other] = 1;
+  }
+  for (const Neighbor& nb : adj_[m]) {
+    if (tracks_[nb.other].point < 0) {
+      continue;
+    }
+    for (const Neighbor& nu : adj_[nb.other]) {
+      const std::size_t u = nu.other;
+      const Track& tu = tracks_[u];
+      if (seen[u] != 0 || tu.point >= 0 || tu.state == TrackState::kUnseen) {
+        continue;
+      }
+      seen[u] = 1;
+      if (tu.src != PredictionSource::kNone &&
+          (pts_[p] - tu.pred_mm).squaredNorm() > tu.gate_mm * tu.gate_mm) {
+        continue;
+      }
+      int cu = 0;
+      int bu = 0;
+      const float ru = pair_misfit(u, pts_[p], n, &cu, &bu);
+      if (cu >= cm && bu == 0 && (bm > 0 || cu > cm) &&
+          kFollowedHandOverMargin * ru * static_cast<float>(cm) < rm * static_cast<float>(cu)) {
+        return u;
+      }
+    }
+  }
+  return n;
 }
 
 void Engine::repair_swaps() noexcept {
@@ -1684,7 +1748,10 @@ bool Engine::ambiguous_take(std::size_t m, std::size_t k, const Vec3f& cp,
   }
   int checked = 0;
   const float bad = constraint_score(m, cp, &checked);
-  const float dm = t.src != PredictionSource::kNone ? (cp - t.pred_mm).norm() : kNoPrediction;
+  float dm = t.src != PredictionSource::kNone ? (cp - t.pred_mm).norm() : kNoPrediction;
+  if (dm > kAmbiguousFarGates * t.gate_mm) {
+    dm = kNoPrediction;  // too far off to speak for m
+  }
   for (std::size_t o = 0; o < model_.marker_count; ++o) {
     const Track& to = tracks_[o];
     if (o == m || to.point >= 0 || pom[o] >= 0 || to.state == TrackState::kUnseen ||

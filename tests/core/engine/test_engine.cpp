@@ -888,6 +888,62 @@ TEST_CASE("a lost marker does not take a point its hidden mate cannot be beside"
   CHECK(on_ghost == 0);
 }
 
+TEST_CASE("a hidden marker's take that a lost mate of its neighbours fits better goes to that one",
+          "[engine][identify][association]") {
+  // A shank and foot: anchors A (ankle), H (heel) and K (knee) always seen; T (tibia) with
+  // tight distances to A, H and K, O (toe) with tight ones to A and H only, T and O 61 mm
+  // apart and at nearly the same distances from A and H (as a tibia and a toe marker from the
+  // ankle and the heel); no distance between T and O. T is hidden from frame 20 and lost
+  // (no prediction) from frame 81; O is hidden from frame 45. When T's point comes back
+  // (frame 100), O, still hidden, has it in its gate and fits it within tolerance (A 140 mm
+  // for 143 mm, H exact): without better_hidden_owner O takes it and keeps it. T, judged
+  // without O, fits three distances exactly: the point is T's.
+  const Vec3f o(300.0F, 200.0F, 100.0F);
+  const std::vector<Vec3f> pos = {o, o + Vec3f(30.0F, -200.0F, 135.0F),
+                                  o + Vec3f(0.0F, 0.0F, 400.0F), o + Vec3f(0.0F, 0.0F, 140.0F),
+                                  o + Vec3f(60.0F, 0.0F, 130.0F)};
+  const core::engine::MarkerModel model = pairs_model({"A", "H", "K", "T", "O"}, pos,
+                                                      {{0, 1, 0.5F},
+                                                       {0, 2, 0.5F},
+                                                       {1, 2, 0.5F},
+                                                       {0, 3, 3.0F},
+                                                       {1, 3, 3.0F},
+                                                       {2, 3, 3.0F},
+                                                       {0, 4, 4.0F},
+                                                       {1, 4, 3.0F}},
+                                                      600.0F);
+  Run r;
+  EngineConfig cfg = config200();
+  cfg.max_predict_frames = 60;
+  REQUIRE(r.engine->configure(model, cfg) == core::Status::kOk);
+  FrameBuilder fb(5);
+  fb.ids.assign(5, 0);
+  int o_on_t = 0;
+  int t_right = 0;
+  for (int f = 0; f < 110; ++f) {
+    fb.hidden[3] = f >= 20 && f < 100;
+    fb.hidden[4] = f >= 45;
+    r.step(fb, pos);
+    INFO("frame " << f);
+    if (f < 20) {
+      for (std::size_t m = 0; m < 5; ++m) {
+        REQUIRE(r.correct(m));
+      }
+    }
+    if (f == 99) {
+      INFO("gate " << r.engine->gate_mm(4));
+      REQUIRE(r.engine->prediction_source(3) == core::engine::PredictionSource::kNone);
+      REQUIRE(r.engine->prediction_source(4) != core::engine::PredictionSource::kNone);
+      REQUIRE((pos[3] - r.engine->predicted_mm(4)).norm() < r.engine->gate_mm(4));
+    }
+    const int p = r.engine->assigned_point(4);
+    o_on_t += (p >= 0 && r.truth[static_cast<std::size_t>(p)] == 3) ? 1 : 0;
+    t_right += (f >= 100 && r.correct(3)) ? 1 : 0;
+  }
+  CHECK(o_on_t == 0);
+  CHECK(t_right >= 9);
+}
+
 TEST_CASE("scratch identifier rejects the mirror image of a rigid cluster", "[engine][scratch]") {
   Scene s;
   s.marker_count = 5;

@@ -128,15 +128,35 @@ TEST_CASE("sim on a 50 Hz tennis serve (fast arm, low rate) with the default fau
       simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
                engine::FaultProfile{})
           .result;
-  // The hardest case here: 50 Hz, racket arm moving up to ~20 cm per frame. Seed 1: 99.82 %
-  // (target 99.9 %: NOT met), ghost leakage 0.052 % of the output samples (target 0.1 %: met
-  // on seed 1; 9 of seeds 1-16 are above it), 1.36 % of the ghost points, no swap > 10
-  // frames (target met on seed 1; 0-6 over seeds 1-16). The serve depends on the faults
-  // drawn (docs/ENGINE.md has seeds 1-16).
-  CHECK(r.accuracy >= 0.995);
+  // The hardest case here: 50 Hz, racket arm moving up to ~20 cm per frame. Seed 1: 99.87 %
+  // (target 99.9 %: NOT met; 99.58-99.91 % over seeds 1-16), ghost leakage 0.021 % of the
+  // output samples (target 0.1 %: met on seed 1 and on 14 other seeds), no swap > 10 frames
+  // (target met on seeds 1-16). The serve depends on the faults drawn (docs/ENGINE.md has
+  // seeds 1-16).
+  CHECK(r.accuracy >= 0.998);
   CHECK(r.ghost_leakage_output <= 0.001);
   CHECK(r.ghost_leakage <= 0.015);
-  CHECK(r.long_swaps <= 1);
+  CHECK(r.long_swaps == 0);
+}
+
+TEST_CASE("tennis serve: a tibia's point is not kept by the toe that fits it less well",
+          "[sim][real][identify]") {
+  // RTIB and RTOE sit at nearly the same distances from RANK and RHEE and share no distance.
+  // Seed 16: the hidden RTOE took the lost RTIB's point (RANK 141 mm: RTOE's 158, RTIB's 140)
+  // and held it for 40 frames; seed 6: RTOE again, checked against RHEE alone while RTIB's
+  // RHEE and RKNE distances fitted (better_hidden_owner: 99.90 and 99.89 %, no swap > 10
+  // frames; 99.75 and 99.76 % and one each without). Seed 5: RTIB, its prediction 369 mm off
+  // (a 100 mm gate), took the point of the lost RTOE against RHEE alone, which both fit
+  // (ambiguous_take with kAmbiguousFarGates: 99.83 %, none; 99.76 % and one without).
+  for (const std::uint64_t seed : {16U, 6U, 5U}) {
+    INFO("seed " << seed);
+    const engine::SimResult r =
+        simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
+                 engine::FaultProfile{}, 0, 0, 0, seed)
+            .result;
+    CHECK(r.accuracy >= 0.998);
+    CHECK(r.long_swaps == 0);
+  }
 }
 
 TEST_CASE("tennis serve: a wrist bar's mirror, a lost toe taking the heel's point, a young reach",

@@ -317,6 +317,9 @@ class Engine {
                          float* mean_r2 = nullptr, bool recent = false,
                          float* wide_bad = nullptr) const noexcept;
   void check_consistency() noexcept;
+  /// A hidden marker sharing a measured constraint neighbour with provisional marker m whose
+  /// distances fit point p clearly better than m's; marker_count when none.
+  [[nodiscard]] std::size_t better_hidden_owner(std::size_t m, std::size_t p) const noexcept;
   /// A measured marker whose point breaks a distance takes a free point near its prediction
   /// that breaks none (a reflection that followed it took its place); true when it did.
   bool take_fitting_free_point(std::size_t m) noexcept;
