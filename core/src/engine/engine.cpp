@@ -133,6 +133,10 @@ constexpr float kFollowedHandOverMargin = 4.0F;
 // 99.707 and 99.706 %).
 constexpr float kFreePointGates = 2.0F;
 constexpr float kFreePointMargin = 4.0F;
+// The trade is also open to a provisional marker whose point breaks no distance, when at least
+// this many are measured (the serve over fault seeds 1-16: seed 7's output leakage 0.134 ->
+// 0.117 %, seed 3's 0.061 -> 0.049 %, nothing lower; 2 gave the same).
+constexpr int kFreePointMinChecked = 3;
 // Near-prediction identification of a candidate the structured search left (one constraint
 // broken by skin stretch at speed): only for a marker hidden at most kNearMaxGapS (the reach
 // of a longer gap's gate lets near ghosts in: without the bound tennis seed 1 leaked 3.04 %
@@ -939,7 +943,12 @@ bool Engine::take_fitting_free_point(std::size_t m) noexcept {
   // breaks one of at least two measured distances and a point no marker took, within
   // kFreePointGates of the prediction, breaks none with a quarter of the residual, the marker
   // takes that one; its point goes to the leftovers (a candidate or a ghost). Called by
-  // check_consistency for a marker it found breaking a distance (the count is the same).
+  // check_consistency for a marker it found breaking a distance (the count is the same), and
+  // for a provisional one with at least kFreePointMinChecked distances measured, broken or
+  // not: a reflection that follows a marker re-acquired on it can break none of its loose
+  // distances (the serve's seed 7: RUPA, hidden 2 frames, took a reflection 38 mm beside its
+  // own point, which came back the next frame; misfit 0.76 against 0.17 over its three
+  // distances to RSHO, RELB and RBAK, tolerances 36-63 mm; followed for 15 frames).
   const std::size_t n = model_.marker_count;
   Track& t = tracks_[m];
   const auto p = static_cast<std::size_t>(t.point);
@@ -1094,7 +1103,10 @@ void Engine::check_consistency() noexcept {
     int checked = 0;
     float r2 = 0.0F;
     float bad = constraint_score(m, pts_[p], &checked, &r2);
-    if (bad >= 1.0F && checked >= 2 && t.since_meas == advance_ && take_fitting_free_point(m)) {
+    // The trade of a point that breaks a distance, or of a provisional marker's point that
+    // breaks none of at least three (take_fitting_free_point).
+    if (((bad >= 1.0F && checked >= 2) || (provisional && checked >= kFreePointMinChecked)) &&
+        t.since_meas == advance_ && take_fitting_free_point(m)) {
       p = static_cast<std::size_t>(t.point);
       bad = constraint_score(m, pts_[p], &checked, &r2);
     }

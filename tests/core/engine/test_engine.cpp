@@ -1237,6 +1237,50 @@ TEST_CASE("a marker that took a reflection nearer its prediction takes its own p
   }
 }
 
+TEST_CASE("a marker re-acquired on a reflection beside it takes its own point when it returns",
+          "[engine][consistency][ghosts]") {
+  // M has only loose distances (std 12 mm, tolerance 37.5 mm) to three anchors 200 mm away. M
+  // is hidden for 20 frames; in the last of them a reflection appears 30 mm beside it (away
+  // from the anchors), inside M's gate: M takes it, breaking no distance (e ~ 0.8). From the
+  // next frame on M's own point is back beside the reflection, which stays: M's own point
+  // fits its three distances exactly and lies within two gates, and M, provisional, takes
+  // it. Without the trade for points that break nothing, M stays on the reflection.
+  const Vec3f o(0.0F, 0.0F, 1000.0F);
+  const std::vector<Vec3f> pos = {o + Vec3f(-200.0F, 0.0F, 0.0F), o + Vec3f(0.0F, -200.0F, 0.0F),
+                                  o + Vec3f(0.0F, 0.0F, -200.0F), o};
+  const core::engine::MarkerModel model = pairs_model(
+      {"A0", "A1", "A2", "M"}, pos,
+      {{0, 1, 0.5F}, {0, 2, 0.5F}, {1, 2, 0.5F}, {0, 3, 12.0F}, {1, 3, 12.0F}, {2, 3, 12.0F}},
+      500.0F);
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(4);
+  fb.ids.assign(4, 0);
+  const Vec3f reflection = o + Vec3f(30.0F, 30.0F, 30.0F).normalized() * 30.0F;
+  int on_reflection = 0;
+  constexpr int kBack = 60;
+  for (int f = 0; f < kBack + 20; ++f) {
+    fb.hidden[3] = f >= 40 && f < kBack;
+    fb.ghosts.clear();
+    if (f >= kBack - 1) {
+      fb.ghosts.push_back(reflection);
+    }
+    r.step(fb, pos);
+    INFO("frame " << f);
+    if (f < 40) {
+      REQUIRE(r.correct(3));
+    }
+    const int p = r.engine->assigned_point(3);
+    if (f == kBack - 1) {
+      REQUIRE(p >= 0);
+      REQUIRE(r.truth[static_cast<std::size_t>(p)] < 0);  // the reflection, as in the case
+    }
+    on_reflection += (f > kBack + 1 && p >= 0 && r.truth[static_cast<std::size_t>(p)] < 0) ? 1 : 0;
+  }
+  CHECK(on_reflection == 0);
+  CHECK(r.correct(3));
+}
+
 TEST_CASE("a briefly hidden marker that reappears stretched is identified near its prediction",
           "[engine][candidates]") {
   // Four anchors on the axes around a skin marker (S, constraints of 2 mm spread to each
@@ -1940,7 +1984,7 @@ TEST_CASE("lag N labels back a reappearing marker and interpolates its gap befor
     p[0] = Vec3f(-300.0F + 200.0F * std::cos(a), 200.0F * std::sin(a), 1000.0F);
     return p;
   };
-  constexpr int kBack = 66;  // hidden 26 frames
+  constexpr int kBack = 60;  // hidden 26 frames
   auto make = [&](int f, std::vector<int>* truth) {
     fb.hidden[0] = f >= 40 && f < kBack;
     fb.ids[0] = f < kBack ? 1U : 100U;

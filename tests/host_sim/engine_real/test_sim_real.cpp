@@ -273,7 +273,9 @@ TEST_CASE("a marker followed frame by frame keeps its point through a stretch",
   // A marker continuing its own track inside its prediction's error gate: when provisional
   // (re-acquired less than 20 frames ago) it is judged by its broken distances, not by their
   // mean residual; when established, a loose distance breaks only beyond twice its tolerance.
-  // The serve's seed 7: 99.75 %, 0.134 % output leakage, no swap > 10 frames (99.63 % and one
+  // The serve's seed 7: 99.75 %, 0.117 % output leakage (0.134 % without the free-point trade
+  // of provisional markers whose point breaks nothing: RUPA on a reflection 38 mm beside it),
+  // no swap > 10 frames (99.63 % and one
   // swap without the established rule, which regains samples on the racket arm's RFIN, RFRM,
   // RUPA and RWRA, on LUPA and RBAK; 99.43 % and 0.195 % without either: RHEE at the
   // push-off); the walk's seed 4 99.98 % (99.945 % without the
@@ -284,7 +286,7 @@ TEST_CASE("a marker followed frame by frame keeps its point through a stretch",
                  engine::FaultProfile{}, 0, 0, 0, /*seed=*/7)
             .result;
     CHECK(r.accuracy >= 0.997);
-    CHECK(r.ghost_leakage_output < 0.0017);
+    CHECK(r.ghost_leakage_output < 0.00125);
     CHECK(r.long_swaps == 0);
   }
   {
