@@ -135,8 +135,12 @@ constexpr float kFreePointGates = 2.0F;
 constexpr float kFreePointMargin = 4.0F;
 // The trade is also open to a provisional marker whose point breaks no distance, when at least
 // this many are measured (the serve over fault seeds 1-16: seed 7's output leakage 0.134 ->
-// 0.117 %, seed 3's 0.061 -> 0.049 %, nothing lower; 2 gave the same).
+// 0.117 %, seed 3's 0.061 -> 0.049 %, nothing lower; 2 gave the same), with this margin
+// (3 against 4: seed 4 99.58 -> 99.70 %, STRN on a reflection 31 mm beside it, misfit 1.13
+// against 0.32 over 8 distances, for 5 frames and then unlabeled for 35; 2.5 let seed 10
+// leak 0.003 points more).
 constexpr int kFreePointMinChecked = 3;
+constexpr float kFreePointNoBreakMargin = 3.0F;
 // Near-prediction identification of a candidate the structured search left (one constraint
 // broken by skin stretch at speed): only for a marker hidden at most kNearMaxGapS (the reach
 // of a longer gap's gate lets near ghosts in: without the bound tennis seed 1 leaked 3.04 %
@@ -934,14 +938,14 @@ void Engine::hand_to_hidden_neighbour() noexcept {
   }
 }
 
-bool Engine::take_fitting_free_point(std::size_t m) noexcept {
+bool Engine::take_fitting_free_point(std::size_t m, float margin) noexcept {
   // A marker followed from the previous frame may take a reflection that follows it, when the
   // reflection lies nearer its prediction than its own point (the serve's seed 5: RPSI's
   // point 14.7 mm from the prediction, just outside its 14.6 mm gate, a reflection 18 mm
   // beside it at 10 mm; RPSI followed the reflection for 30 frames, breaking only its 5 mm
   // distance to LPSI, e = -2.2, not the majority the consistency rule needs). When its point
   // breaks one of at least two measured distances and a point no marker took, within
-  // kFreePointGates of the prediction, breaks none with a quarter of the residual, the marker
+  // kFreePointGates of the prediction, breaks none with 1 / margin of the residual, the marker
   // takes that one; its point goes to the leftovers (a candidate or a ghost). Called by
   // check_consistency for a marker it found breaking a distance (the count is the same), and
   // for a provisional one with at least kFreePointMinChecked distances measured, broken or
@@ -967,7 +971,7 @@ bool Engine::take_fitting_free_point(std::size_t m) noexcept {
       best_r = rq;
     }
   }
-  if (best < 0 || kFreePointMargin * best_r >= rm) {
+  if (best < 0 || margin * best_r >= rm) {
     return false;
   }
   owner_[p] = -1;
@@ -1105,8 +1109,9 @@ void Engine::check_consistency() noexcept {
     float bad = constraint_score(m, pts_[p], &checked, &r2);
     // The trade of a point that breaks a distance, or of a provisional marker's point that
     // breaks none of at least three (take_fitting_free_point).
-    if (((bad >= 1.0F && checked >= 2) || (provisional && checked >= kFreePointMinChecked)) &&
-        t.since_meas == advance_ && take_fitting_free_point(m)) {
+    const bool breaks = bad >= 1.0F && checked >= 2;
+    if ((breaks || (provisional && checked >= kFreePointMinChecked)) && t.since_meas == advance_ &&
+        take_fitting_free_point(m, breaks ? kFreePointMargin : kFreePointNoBreakMargin)) {
       p = static_cast<std::size_t>(t.point);
       bad = constraint_score(m, pts_[p], &checked, &r2);
     }

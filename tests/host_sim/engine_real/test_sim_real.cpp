@@ -129,7 +129,7 @@ TEST_CASE("sim on a 50 Hz tennis serve (fast arm, low rate) with the default fau
                engine::FaultProfile{})
           .result;
   // The hardest case here: 50 Hz, racket arm moving up to ~20 cm per frame. Seed 1: 99.87 %
-  // (target 99.9 %: NOT met; 99.58-99.91 % over seeds 1-16), ghost leakage 0.021 % of the
+  // (target 99.9 %: NOT met; 99.70-99.91 % over seeds 1-16), ghost leakage 0.021 % of the
   // output samples (target 0.1 %: met on seed 1 and on 14 other seeds), no swap > 10 frames
   // (target met on seeds 1-16). The serve depends on the faults drawn (docs/ENGINE.md has
   // seeds 1-16).
@@ -256,14 +256,16 @@ TEST_CASE("a hidden marker does not take a point another fits as well or its mat
   // distances to the sternum and T10, which fit either side (99.85 %, no swap > 10 frames;
   // 99.50 % and 1 without ambiguous_take). Seed 4: the lost RASI took RFRM's point, 367 mm
   // further from LASI's prediction than the pelvis allows (99.55 %, no swap > 10 frames;
-  // 98.94 % and 2 without far_from_hidden_mates).
+  // 98.94 % and 2 without far_from_hidden_mates); then STRN, re-acquired on a reflection 31 mm
+  // beside it that breaks none of its 8 distances, trades it for its own point (99.70 %;
+  // 99.58 % with the margin of the trade of broken points, 4 instead of 3).
   for (const std::uint64_t seed : {11U, 4U}) {
     INFO("seed " << seed);
     const engine::SimResult r =
         simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
                  engine::FaultProfile{}, 0, 0, 0, seed)
             .result;
-    CHECK(r.accuracy >= (seed == 11U ? 0.9975 : 0.9945));
+    CHECK(r.accuracy >= (seed == 11U ? 0.9975 : 0.9965));
     CHECK(r.long_swaps == 0);
   }
 }

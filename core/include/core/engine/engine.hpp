@@ -320,9 +320,11 @@ class Engine {
   /// A hidden marker sharing a measured constraint neighbour with provisional marker m whose
   /// distances fit point p clearly better than m's; marker_count when none.
   [[nodiscard]] std::size_t better_hidden_owner(std::size_t m, std::size_t p) const noexcept;
-  /// A measured marker whose point breaks a distance takes a free point near its prediction
-  /// that breaks none (a reflection that followed it took its place); true when it did.
-  bool take_fitting_free_point(std::size_t m) noexcept;
+  /// A measured marker whose point breaks a distance (or a provisional one with enough
+  /// distances measured) takes a free point near its prediction that breaks none (a
+  /// reflection that followed it took its place), with `margin` times less misfit; true when
+  /// it did.
+  bool take_fitting_free_point(std::size_t m, float margin) noexcept;
   void handle_leftovers() noexcept;
   void identify_candidates() noexcept;
   void note_continued_candidate(std::size_t k) noexcept;
