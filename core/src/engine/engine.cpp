@@ -140,6 +140,12 @@ constexpr float kFreePointMargin = 4.0F;
 // against 0.32 over 8 distances, for 5 frames and then unlabeled for 35; 2.5 let seed 10
 // leak 0.003 points more).
 constexpr int kFreePointMinChecked = 3;
+// check_consistency: a provisional marker whose point breaks a loose distance by more than this
+// many tolerances, to a neighbour that vouches for its own point, drops it (breaks_grossly).
+// The serve over fault seeds 1-16: seed 7's output leakage 0.117 -> 0.092 %, nothing else
+// changed; 3.5 misses seed 7's case (e = -3.2); with tight distances too, seed 13 99.90 ->
+// 99.88 % (a wrist bar's RWRA dropped against RWRB).
+constexpr float kGrossBreakTol = 3.0F;
 constexpr float kFreePointNoBreakMargin = 3.0F;
 // Near-prediction identification of a candidate the structured search left (one constraint
 // broken by skin stretch at speed): only for a marker hidden at most kNearMaxGapS (the reach
@@ -1128,7 +1134,8 @@ void Engine::check_consistency() noexcept {
     // its broken distances count. A swap onto a neighbour's point still breaks half of them.
     const bool continuing = t.since_meas == advance_ && (pts_[p] - t.pred_mm).squaredNorm() <=
                                                             t.error_gate_mm * t.error_gate_mm;
-    const bool provisional_fail = continuing ? breaks_half(bad, checked) : strict_fail;
+    const bool gross = provisional && breaks_grossly(m, p, checked);
+    const bool provisional_fail = (continuing ? breaks_half(bad, checked) : strict_fail) || gross;
     // An established marker continuing its own track breaks a loose constraint (across a
     // joint, tolerance > 20 mm) only beyond twice its tolerance: such distances are not
     // Gaussian over the trial (the serve's LUPA at full elbow flexion, 3 of 4 broken at
@@ -1160,7 +1167,7 @@ void Engine::check_consistency() noexcept {
         int rchecked = 0;
         float rr2 = 0.0F;
         const float rbad = constraint_score(m, pts_[p], &rchecked, &rr2, true);
-        drop = strict_fails(rbad, rchecked, rr2);
+        drop = strict_fails(rbad, rchecked, rr2) || gross;
       }
     }
     if (provisional) {
@@ -1178,6 +1185,43 @@ void Engine::check_consistency() noexcept {
       t.point = -1;
     }
   }
+}
+
+bool Engine::breaks_grossly(std::size_t m, std::size_t p, int checked) const noexcept {
+  // A loose distance (tolerance > kTightTolMm: across a joint, or one a marker's skin moves
+  // along) broken by more than kGrossBreakTol tolerances, to a neighbour that can vouch for
+  // its own point: established, or fitting its other distances (none broken, at least two,
+  // and at least as many as m's others). Then m's point is the wrong one, whatever the other
+  // distances say. Tight distances are left to the mean-residual test and to the swap and
+  // mirror repairs (a wrist bar broken this far is a flipped bar, and either end may be the
+  // wrong one). The serve's seed 7: LSHO, lost for 2.4 s, took a reflection on three loose
+  // distances; when CLAV was seen again, 4 frames later, the point was 107 mm from it (mean
+  // 190 mm, tolerance 26 mm, e = -3.2), one of four distances broken, and LSHO kept it for
+  // 17 more frames.
+  for (const Neighbor& nb : adj_[m]) {
+    const int q = tracks_[nb.other].point;
+    if (q < 0 || nb.tol_mm <= kTightTolMm) {
+      continue;
+    }
+    const auto qp = static_cast<std::size_t>(q);
+    const float e = ((pts_[qp] - pts_[p]).norm() - nb.mean_mm) / nb.tol_mm;
+    if (std::fabs(e) <= kGrossBreakTol) {
+      continue;
+    }
+    const Track& tn = tracks_[nb.other];
+    bool vouches =
+        tn.state == TrackState::kAvailable && tn.since_acquired >= config_.provisional_frames;
+    if (!vouches) {
+      int cn = 0;
+      int bn = 0;
+      (void)pair_misfit(nb.other, pts_[qp], m, &cn, &bn);
+      vouches = bn == 0 && cn >= 2 && cn >= checked - 1;
+    }
+    if (vouches) {
+      return true;
+    }
+  }
+  return false;
 }
 
 std::size_t Engine::better_hidden_owner(std::size_t m, std::size_t p) const noexcept {
@@ -1906,7 +1950,9 @@ void Engine::identify_candidates() noexcept {
       int checked = 0;
       float r2 = 0.0F;
       const float bad = constraint_score(m, cpos[ci], &checked, &r2);
-      if (checked >= kNearMinChecked && bad <= 1.0F && r2 <= kNearMaxR2) {
+      const auto cpt = static_cast<std::size_t>(cands_[static_cast<std::size_t>(cidx[ci])].point);
+      if (checked >= kNearMinChecked && bad <= 1.0F && r2 <= kNearMaxR2 &&
+          !breaks_grossly(m, cpt, checked)) {
         taken[ci] = 1;
         take(m, ci);
       }

@@ -1281,6 +1281,77 @@ TEST_CASE("a marker re-acquired on a reflection beside it takes its own point wh
   CHECK(r.correct(3));
 }
 
+TEST_CASE("a marker on a reflection drops it when a neighbour seen again breaks it grossly",
+          "[engine][consistency][ghosts]") {
+  // Anchors A0-A2 (tight to each other), M with loose distances (std 8 mm, tolerance 25.5 mm)
+  // to them and to C; C with tight distances to the anchors. M and C are hidden from frame
+  // 20; M is lost from frame 41. From frame 50 a reflection sits at M's mirror image across
+  // the anchors' plane: it fits M's three anchor distances, and the lost M takes it. C is
+  // seen again from frame 56: the reflection is far too far from C (e > 3), one of M's
+  // four distances, so the broken-half rule keeps it; C's own point fits its anchors, so it
+  // vouches for itself, and M drops the reflection.
+  const Vec3f o(0.0F, 0.0F, 1000.0F);
+  const std::vector<Vec3f> pos = {o + Vec3f(-200.0F, 0.0F, 0.0F), o + Vec3f(0.0F, -170.0F, 0.0F),
+                                  o + Vec3f(0.0F, 0.0F, -230.0F), o,
+                                  o + Vec3f(30.0F, 20.0F, 150.0F)};
+  const core::engine::MarkerModel model = pairs_model({"A0", "A1", "A2", "M", "C"}, pos,
+                                                      {{0, 1, 0.5F},
+                                                       {0, 2, 0.5F},
+                                                       {1, 2, 0.5F},
+                                                       {0, 3, 8.0F},
+                                                       {1, 3, 8.0F},
+                                                       {2, 3, 8.0F},
+                                                       {3, 4, 8.0F},
+                                                       {0, 4, 0.5F},
+                                                       {1, 4, 0.5F},
+                                                       {2, 4, 0.5F}},
+                                                      600.0F);
+  const Vec3f normal = (pos[1] - pos[0]).cross(pos[2] - pos[0]).normalized();
+  const Vec3f reflection = pos[3] - 2.0F * (pos[3] - pos[0]).dot(normal) * normal;
+  INFO("reflection to C " << (reflection - pos[4]).norm() << " mm, M to C "
+                          << (pos[3] - pos[4]).norm() << " mm");
+  REQUIRE((reflection - pos[4]).norm() - (pos[3] - pos[4]).norm() > 3.0F * 25.5F);
+  for (int m = 0; m < 3; ++m) {
+    REQUIRE(std::fabs((reflection - pos[static_cast<std::size_t>(m)]).norm() -
+                      (pos[3] - pos[static_cast<std::size_t>(m)]).norm()) < 0.1F);
+  }
+  Run r;
+  EngineConfig cfg = config200();
+  cfg.max_predict_frames = 20;
+  REQUIRE(r.engine->configure(model, cfg) == core::Status::kOk);
+  FrameBuilder fb(5);
+  fb.ids.assign(5, 0);
+  int taken = 0;
+  int kept_after_c = 0;
+  for (int f = 0; f < 70; ++f) {
+    fb.hidden[3] = f >= 20;
+    fb.hidden[4] = f >= 45 && f < 56;
+    fb.ghosts.clear();
+    if (f >= 50) {
+      fb.ghosts.push_back(reflection);
+    }
+    r.step(fb, pos);
+    INFO("frame " << f);
+    if (f >= 5 && f < 20) {
+      for (std::size_t m = 0; m < 5; ++m) {
+        REQUIRE(r.correct(m));
+      }
+    }
+    const int p = r.engine->assigned_point(3);
+    const bool on_reflection = p >= 0 && r.truth[static_cast<std::size_t>(p)] < 0;
+    taken += (f < 56 && on_reflection) ? 1 : 0;
+    kept_after_c += (f >= 57 && on_reflection) ? 1 : 0;
+    if (f >= 48)
+      std::printf("f %d M pt %d refl %d C ok %d C src %d\n", f, p, (int)on_reflection,
+                  (int)r.correct(4), (int)r.engine->prediction_source(4));
+    if (f >= 57) {
+      CHECK(r.correct(4));
+    }
+  }
+  REQUIRE(taken > 0);  // the case: the lost M took the reflection before C was seen
+  CHECK(kept_after_c == 0);
+}
+
 TEST_CASE("a briefly hidden marker that reappears stretched is identified near its prediction",
           "[engine][candidates]") {
   // Four anchors on the axes around a skin marker (S, constraints of 2 mm spread to each

@@ -130,7 +130,7 @@ TEST_CASE("sim on a 50 Hz tennis serve (fast arm, low rate) with the default fau
           .result;
   // The hardest case here: 50 Hz, racket arm moving up to ~20 cm per frame. Seed 1: 99.87 %
   // (target 99.9 %: NOT met; 99.70-99.91 % over seeds 1-16), ghost leakage 0.021 % of the
-  // output samples (target 0.1 %: met on seed 1 and on 14 other seeds), no swap > 10 frames
+  // output samples (target 0.1 %: met on seeds 1-16), no swap > 10 frames
   // (target met on seeds 1-16). The serve depends on the faults drawn (docs/ENGINE.md has
   // seeds 1-16).
   CHECK(r.accuracy >= 0.998);
@@ -275,8 +275,9 @@ TEST_CASE("a marker followed frame by frame keeps its point through a stretch",
   // A marker continuing its own track inside its prediction's error gate: when provisional
   // (re-acquired less than 20 frames ago) it is judged by its broken distances, not by their
   // mean residual; when established, a loose distance breaks only beyond twice its tolerance.
-  // The serve's seed 7: 99.75 %, 0.117 % output leakage (0.134 % without the free-point trade
-  // of provisional markers whose point breaks nothing: RUPA on a reflection 38 mm beside it),
+  // The serve's seed 7: 99.75 %, 0.092 % output leakage (0.117 % without the gross-break drop:
+  // LSHO on a reflection 107 mm from CLAV; 0.134 % also without the free-point trade of
+  // provisional markers whose point breaks nothing: RUPA on a reflection 38 mm beside it),
   // no swap > 10 frames (99.63 % and one
   // swap without the established rule, which regains samples on the racket arm's RFIN, RFRM,
   // RUPA and RWRA, on LUPA and RBAK; 99.43 % and 0.195 % without either: RHEE at the
@@ -288,7 +289,7 @@ TEST_CASE("a marker followed frame by frame keeps its point through a stretch",
                  engine::FaultProfile{}, 0, 0, 0, /*seed=*/7)
             .result;
     CHECK(r.accuracy >= 0.997);
-    CHECK(r.ghost_leakage_output < 0.00125);
+    CHECK(r.ghost_leakage_output < 0.001);
     CHECK(r.long_swaps == 0);
   }
   {

@@ -317,6 +317,9 @@ class Engine {
                          float* mean_r2 = nullptr, bool recent = false,
                          float* wide_bad = nullptr) const noexcept;
   void check_consistency() noexcept;
+  /// Whether point p breaks one of m's loose distances by more than kGrossBreakTol
+  /// tolerances, to a neighbour whose own point is trustworthy (checked: m's measured count).
+  [[nodiscard]] bool breaks_grossly(std::size_t m, std::size_t p, int checked) const noexcept;
   /// A hidden marker sharing a measured constraint neighbour with provisional marker m whose
   /// distances fit point p clearly better than m's; marker_count when none.
   [[nodiscard]] std::size_t better_hidden_owner(std::size_t m, std::size_t p) const noexcept;
