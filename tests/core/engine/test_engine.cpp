@@ -1341,9 +1341,6 @@ TEST_CASE("a marker on a reflection drops it when a neighbour seen again breaks 
     const bool on_reflection = p >= 0 && r.truth[static_cast<std::size_t>(p)] < 0;
     taken += (f < 56 && on_reflection) ? 1 : 0;
     kept_after_c += (f >= 57 && on_reflection) ? 1 : 0;
-    if (f >= 48)
-      std::printf("f %d M pt %d refl %d C ok %d C src %d\n", f, p, (int)on_reflection,
-                  (int)r.correct(4), (int)r.engine->prediction_source(4));
     if (f >= 57) {
       CHECK(r.correct(4));
     }
