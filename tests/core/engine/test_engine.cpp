@@ -1284,12 +1284,14 @@ TEST_CASE("a marker re-acquired on a reflection beside it takes its own point wh
 TEST_CASE("a marker on a reflection drops it when a neighbour seen again breaks it grossly",
           "[engine][consistency][ghosts]") {
   // Anchors A0-A2 (tight to each other), M with loose distances (std 8 mm, tolerance 25.5 mm)
-  // to them and to C; C with tight distances to the anchors. M and C are hidden from frame
-  // 20; M is lost from frame 41. From frame 50 a reflection sits at M's mirror image across
-  // the anchors' plane: it fits M's three anchor distances, and the lost M takes it. C is
-  // seen again from frame 56: the reflection is far too far from C (e > 3), one of M's
-  // four distances, so the broken-half rule keeps it; C's own point fits its anchors, so it
-  // vouches for itself, and M drops the reflection.
+  // to them and to C; C with tight distances to the anchors. M is hidden from frame 20 and
+  // lost from frame 41; C is hidden in frames 45-55 (predicted from the anchors). From frame
+  // 50 a reflection sits at M's mirror image across the anchors' plane: it fits M's three
+  // anchor distances, and the lost M takes it. C is seen again from frame 56 (in its gate):
+  // the reflection misses M's distance to C by more than 3 tolerances, one of M's four
+  // distances, so the broken-half rule keeps it; C's own point fits its anchors, so it
+  // vouches for itself, and M drops the reflection (and the near-prediction identification
+  // does not take it back).
   const Vec3f o(0.0F, 0.0F, 1000.0F);
   const std::vector<Vec3f> pos = {o + Vec3f(-200.0F, 0.0F, 0.0F), o + Vec3f(0.0F, -170.0F, 0.0F),
                                   o + Vec3f(0.0F, 0.0F, -230.0F), o,
@@ -2052,7 +2054,7 @@ TEST_CASE("lag N labels back a reappearing marker and interpolates its gap befor
     p[0] = Vec3f(-300.0F + 200.0F * std::cos(a), 200.0F * std::sin(a), 1000.0F);
     return p;
   };
-  constexpr int kBack = 60;  // hidden 26 frames
+  constexpr int kBack = 66;  // hidden 26 frames
   auto make = [&](int f, std::vector<int>* truth) {
     fb.hidden[0] = f >= 40 && f < kBack;
     fb.ids[0] = f < kBack ? 1U : 100U;
