@@ -140,13 +140,13 @@ constexpr float kFreePointMargin = 4.0F;
 // against 0.32 over 8 distances, for 5 frames and then unlabeled for 35; 2.5 let seed 10
 // leak 0.003 points more).
 constexpr int kFreePointMinChecked = 3;
+constexpr float kFreePointNoBreakMargin = 3.0F;
 // check_consistency: a provisional marker whose point breaks a loose distance by more than this
 // many tolerances, to a neighbour that vouches for its own point, drops it (breaks_grossly).
 // The serve over fault seeds 1-16: seed 7's output leakage 0.117 -> 0.092 %, nothing else
 // changed; 3.5 misses seed 7's case (e = -3.2); with tight distances too, seed 13 99.90 ->
 // 99.88 % (a wrist bar's RWRA dropped against RWRB).
 constexpr float kGrossBreakTol = 3.0F;
-constexpr float kFreePointNoBreakMargin = 3.0F;
 // Near-prediction identification of a candidate the structured search left (one constraint
 // broken by skin stretch at speed): only for a marker hidden at most kNearMaxGapS (the reach
 // of a longer gap's gate lets near ghosts in: without the bound tennis seed 1 leaked 3.04 %
@@ -1174,8 +1174,7 @@ void Engine::check_consistency() noexcept {
       const std::size_t u = better_hidden_owner(m, p);
       if (u < model_.marker_count) {
         t.point = -1;
-        tracks_[u].point = static_cast<int>(p);
-        owner_[p] = static_cast<std::int16_t>(u);
+        assign(u, static_cast<int>(p), sids_[p]);
         continue;
       }
     }
@@ -1199,16 +1198,15 @@ bool Engine::breaks_grossly(std::size_t m, std::size_t p, int checked) const noe
   // 190 mm, tolerance 26 mm, e = -3.2), one of four distances broken, and LSHO kept it for
   // 17 more frames.
   for (const Neighbor& nb : adj_[m]) {
-    const int q = tracks_[nb.other].point;
-    if (q < 0 || nb.tol_mm <= kTightTolMm) {
+    const Track& tn = tracks_[nb.other];
+    if (tn.point < 0 || nb.tol_mm <= kTightTolMm) {
       continue;
     }
-    const auto qp = static_cast<std::size_t>(q);
+    const auto qp = static_cast<std::size_t>(tn.point);
     const float e = ((pts_[qp] - pts_[p]).norm() - nb.mean_mm) / nb.tol_mm;
     if (std::fabs(e) <= kGrossBreakTol) {
       continue;
     }
-    const Track& tn = tracks_[nb.other];
     bool vouches =
         tn.state == TrackState::kAvailable && tn.since_acquired >= config_.provisional_frames;
     if (!vouches) {
