@@ -155,6 +155,23 @@ constexpr float kGrossBreakTol = 3.0F;
 constexpr float kNearMaxGapS = 0.1F;
 constexpr int kNearMinChecked = 3;
 constexpr float kNearMaxR2 = 1.0F;
+// reidentify_region: frames a marker's point must break a distance before its group is
+// labeled again (in an earlier form of the rule, 3 and 5 gave the same on the serve's fault
+// seeds 1-16 and 17-40, 7 and 10 fewer repairs on 17-40), broken distances the old labeling
+// must have, and how much better (mean e^2 per pair) the new one must fit.
+constexpr int kRegionBreakFrames = 5;
+constexpr int kRegionMinBroken = 2;
+constexpr float kRegionGain = 2.0F;
+// A candidate track that lived this many frames unidentified starts the search that completes
+// its group (at most kRegionMaxSearches a frame); the group's new labeling may not fit worse
+// on average than kRegionCompleteR2 x the old one. A group or a candidate is searched again
+// every kRegionRetryFrames frames while it lasts: a group the search cannot mend (a skin
+// marker stretched for a while) costs one search in four frames (in the callgrind benchmark,
+// 64 markers + 16 ghosts, a search every frame cost 0.25k instructions per frame more).
+constexpr int kRegionCandidateAge = 5;
+constexpr int kRegionMaxSearches = 2;
+constexpr int kRegionRetryFrames = 4;
+constexpr float kRegionCompleteR2 = 1.0F;
 
 }  // namespace
 
@@ -367,6 +384,7 @@ void Engine::step(const PointFrame& in, MarkerFrame& out) noexcept {
   hand_to_hidden_neighbour();
   repair_swaps();
   repair_mirrors();
+  reidentify_region();
   check_consistency();
   handle_leftovers();
   // Hidden markers whose prediction came before pass 2 may now have better sources (members
@@ -1096,6 +1114,7 @@ void Engine::check_consistency() noexcept {
   for (std::size_t m = 0; m < model_.marker_count; ++m) {
     Track& t = tracks_[m];
     if (t.point < 0) {
+      t.break_run = 0;
       continue;
     }
     auto p = static_cast<std::size_t>(t.point);
@@ -1113,6 +1132,9 @@ void Engine::check_consistency() noexcept {
     int checked = 0;
     float r2 = 0.0F;
     float bad = constraint_score(m, pts_[p], &checked, &r2);
+    // Frames in a row its point broke a distance (reidentify_region, next frame).
+    t.break_run =
+        bad >= 1.0F ? static_cast<std::uint8_t>(std::min(t.break_run + 1, 255)) : std::uint8_t{0};
     // The trade of a point that breaks a distance, or of a provisional marker's point that
     // breaks none of at least three (take_fitting_free_point).
     const bool breaks = bad >= 1.0F && checked >= 2;
@@ -1484,6 +1506,331 @@ void Engine::repair_mirrors() noexcept {
   }
 }
 
+void Engine::region_fit(const std::uint8_t* region, const std::int16_t* point_of, int* pairs,
+                        int* broken, float* r2) const noexcept {
+  *pairs = 0;
+  *broken = 0;
+  *r2 = 0.0F;
+  for (std::size_t a = 0; a < model_.marker_count; ++a) {
+    if (point_of[a] < 0) {
+      continue;
+    }
+    const Vec3f& pa = pts_[static_cast<std::size_t>(point_of[a])];
+    for (const Neighbor& nb : adj_[a]) {
+      const std::size_t b = nb.other;
+      if (point_of[b] < 0 || (region[a] == 0 && region[b] == 0) ||
+          (region[a] != 0 && region[b] != 0 && b < a)) {
+        continue;  // each pair with a region marker once
+      }
+      const float e =
+          ((pts_[static_cast<std::size_t>(point_of[b])] - pa).norm() - nb.mean_mm) / nb.tol_mm;
+      ++*pairs;
+      *r2 += e * e;
+      *broken += std::fabs(e) > 1.0F ? 1 : 0;
+    }
+  }
+}
+
+void Engine::reidentify_region() noexcept {
+  // Measured markers whose points break distances among themselves frame after frame, though
+  // each keeps its own track: the engine followed a shift along a chain of markers (the serve's
+  // right arm at the racket swing, seed 27: RSHO on RUPA's point, RUPA on RELB's, RELB on
+  // RFRM's, each distance across a joint off by 1.2 to 2.2 tolerances, not the majority the
+  // consistency rule needs, for 200 frames). Exchanges of two points cannot undo a shift. The
+  // markers in the broken pairs and their hidden constraint neighbours, one connected group at
+  // a time, are labeled again by the structure search (relabel_region).
+  const std::size_t n = model_.marker_count;
+  if (!config_.region_relabel || !model_.has_structure() || scratch_job_) {
+    return;
+  }
+  // |d - mean| > tol, on squared distances (no root, no division: every pair, every frame).
+  const auto breaks = [this](std::size_t a, const Neighbor& nb) {
+    const int pa = tracks_[a].point;
+    const int pb = tracks_[nb.other].point;
+    if (pa < 0 || pb < 0) {
+      return false;
+    }
+    const float d2 =
+        (pts_[static_cast<std::size_t>(pb)] - pts_[static_cast<std::size_t>(pa)]).squaredNorm();
+    const float hi = nb.mean_mm + nb.tol_mm;
+    const float lo = std::max(nb.mean_mm - nb.tol_mm, 0.0F);
+    return d2 > hi * hi || d2 < lo * lo;
+  };
+  // A group: the measured markers joined by distances broken now to one that has broken
+  // for kRegionBreakFrames, and their hidden neighbours (which may take a point the
+  // relabeling frees, or a free one).
+  std::array<std::uint8_t, kMaxMarkers> seen{};
+  std::array<std::uint8_t, kMaxMarkers> group{};
+  std::array<std::uint8_t, kMaxMarkers> queue{};
+  for (std::size_t root = 0; root < n; ++root) {
+    if (seen[root] != 0 || tracks_[root].point < 0 ||
+        tracks_[root].break_run < kRegionBreakFrames) {
+      continue;
+    }
+    group.fill(0);
+    std::size_t size = 0;
+    std::size_t head = 0;
+    queue[size++] = static_cast<std::uint8_t>(root);
+    seen[root] = 1;
+    group[root] = 1;
+    while (head < size) {
+      const std::size_t m = queue[head++];
+      for (const Neighbor& nb : adj_[m]) {
+        if (seen[nb.other] == 0 && breaks(m, nb)) {
+          seen[nb.other] = 1;
+          group[nb.other] = 1;
+          queue[size++] = nb.other;
+        }
+      }
+    }
+    for (std::size_t k = 0; k < size; ++k) {
+      for (const Neighbor& nb : adj_[queue[k]]) {
+        const Track& tb = tracks_[nb.other];
+        if (tb.point < 0 && tb.state != TrackState::kUnseen) {
+          group[nb.other] = 1;
+        }
+      }
+    }
+    // Searched when the first marker reaches kRegionBreakFrames, then every
+    // kRegionRetryFrames while it keeps breaking (a group the search cannot mend, such as a
+    // skin marker stretched for a while, costs one search in four frames).
+    bool due = false;
+    for (std::size_t m = 0; m < n && !due; ++m) {
+      due = group[m] != 0 && tracks_[m].break_run >= kRegionBreakFrames &&
+            (tracks_[m].break_run - kRegionBreakFrames) % kRegionRetryFrames == 0;
+    }
+    if (due) {
+      relabel_region(group.data(), kMaxPoints);
+    }
+  }
+  // A candidate track that lives on unidentified where a hidden marker could be (one of the
+  // hidden marker's distances to a measured neighbour fits it): the neighbours may hold each
+  // other's points, so that the hidden marker cannot take its own (the serve's seed 27: LHEE
+  // and LTOE exchanged, LANK's point left over for 100 frames). The hidden markers and their
+  // measured neighbours are labeled again; the new labeling must label more of them.
+  int searches = 0;
+  for (std::size_t i = 0; i < nlive_cands_ && searches < kRegionMaxSearches; ++i) {
+    const Candidate& c = cands_[static_cast<std::size_t>(live_cands_[i])];
+    if (!c.alive || c.age < kRegionCandidateAge ||
+        (c.age - kRegionCandidateAge) % kRegionRetryFrames != 0) {
+      continue;
+    }
+    group.fill(0);
+    bool hidden = false;
+    for (std::size_t h = 0; h < n; ++h) {
+      const Track& th = tracks_[h];
+      if (th.point >= 0 || th.state == TrackState::kUnseen) {
+        continue;
+      }
+      for (const Neighbor& nb : adj_[h]) {
+        const int pb = tracks_[nb.other].point;
+        if (pb >= 0 && std::fabs((pts_[static_cast<std::size_t>(pb)] - c.pos_mm).norm() -
+                                 nb.mean_mm) <= nb.tol_mm) {
+          group[h] = 1;
+          hidden = true;
+          break;
+        }
+      }
+    }
+    if (!hidden) {
+      continue;
+    }
+    for (std::size_t h = 0; h < n; ++h) {
+      if (group[h] == 0 || tracks_[h].point >= 0) {
+        continue;
+      }
+      for (const Neighbor& nb : adj_[h]) {
+        if (tracks_[nb.other].point >= 0) {
+          group[nb.other] = 1;
+        }
+      }
+    }
+    ++searches;
+    relabel_region(group.data(), static_cast<std::size_t>(live_cands_[i]));
+  }
+}
+
+void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate) noexcept {
+  // The group is labeled again by the structure search, anchored on every other measured
+  // marker, over its points and the free ones within 2 x gate_max_mm of it. The new labeling
+  // must break no distance, keep every point the group held labeled (points move between the
+  // markers, free ones may be added), move at least one, and label at least as many of the
+  // group's markers. It replaces the old one when the old one has broken distances for
+  // kRegionBreakFrames frames (at least kRegionMinBroken now) and the new one fits
+  // kRegionGain times better (mean e^2 per pair); or, for a search a candidate track started
+  // (`candidate` < kMaxPoints), when it labels more markers, fits no worse, and the
+  // candidate's point goes to a hidden marker the candidate was not seen beside. Corrections
+  // for the lag buffer: a series of exchanges along each chain of markers that took a point
+  // another one held.
+  const std::size_t n = model_.marker_count;
+  std::array<Vec3f, kMaxMarkers> anchor;
+  anchor.fill(Vec3f::Zero());
+  std::array<std::uint8_t, kMaxMarkers> anchored{};
+  std::array<std::int16_t, kMaxMarkers> now{};
+  std::array<Vec3f, kMaxPoints> rpts;
+  rpts.fill(Vec3f::Zero());
+  std::array<std::int16_t, kMaxPoints> rsrc{};
+  std::size_t nr = 0;
+  const float reach2 = 4.0F * config_.gate_max_mm * config_.gate_max_mm;
+  for (std::size_t m = 0; m < n; ++m) {
+    const Track& t = tracks_[m];
+    now[m] = static_cast<std::int16_t>(t.point);
+    if (t.point >= 0 && open[m] == 0) {
+      anchor[m] = pts_[static_cast<std::size_t>(t.point)];
+      anchored[m] = 1;
+    } else if (t.point >= 0 && nr < kMaxPoints) {
+      rpts[nr] = pts_[static_cast<std::size_t>(t.point)];
+      rsrc[nr++] = static_cast<std::int16_t>(t.point);
+    }
+  }
+  for (std::size_t q = 0; q < npts_ && nr < kMaxPoints; ++q) {
+    if (owner_[q] != -1) {
+      continue;
+    }
+    bool near = false;
+    for (std::size_t m = 0; m < n && !near; ++m) {
+      const Track& t = tracks_[m];
+      if (open[m] == 0 || (t.point < 0 && t.src == PredictionSource::kNone)) {
+        continue;
+      }
+      const Vec3f& ref = t.point >= 0 ? pts_[static_cast<std::size_t>(t.point)] : t.pred_mm;
+      near = (pts_[q] - ref).squaredNorm() <= reach2;
+    }
+    if (near) {
+      rpts[nr] = pts_[q];
+      rsrc[nr++] = static_cast<std::int16_t>(q);
+    }
+  }
+  std::array<std::int16_t, kMaxMarkers> pom{};
+  (void)scratch_.identify(anchor.data(), anchored.data(), rpts.data(), nr, false,
+                          config_.candidate_budget, pom.data(), open);
+  std::array<std::int16_t, kMaxMarkers> next = now;
+  int labeled_now = 0;
+  int labeled_next = 0;
+  for (std::size_t m = 0; m < n; ++m) {
+    if (open[m] != 0) {
+      next[m] = pom[m] >= 0 ? rsrc[static_cast<std::size_t>(pom[m])] : std::int16_t{-1};
+      labeled_now += now[m] >= 0 ? 1 : 0;
+      labeled_next += next[m] >= 0 ? 1 : 0;
+    }
+  }
+  // Every point the group held stays held: a relabeling moves points between the markers
+  // (and gives free ones), it does not trade one marker's point for a free one.
+  bool moved = false;
+  for (std::size_t m = 0; m < n; ++m) {
+    if (open[m] == 0 || now[m] < 0) {
+      continue;
+    }
+    moved = moved || next[m] != now[m];
+    bool kept = false;
+    for (std::size_t k = 0; k < n && !kept; ++k) {
+      kept = open[k] != 0 && next[k] == now[m];
+    }
+    if (!kept) {
+      return;
+    }
+  }
+  if (!moved) {
+    return;  // only new labels: identify_candidates' rules decide those
+  }
+  int pairs_now = 0;
+  int broken_now = 0;
+  float r2_now = 0.0F;
+  int pairs_next = 0;
+  int broken_next = 0;
+  float r2_next = 0.0F;
+  region_fit(open, now.data(), &pairs_now, &broken_now, &r2_now);
+  region_fit(open, next.data(), &pairs_next, &broken_next, &r2_next);
+  if (broken_next > 0 || pairs_next == 0 || labeled_next < labeled_now) {
+    return;
+  }
+  const float mean_now = r2_now / static_cast<float>(std::max(pairs_now, 1));
+  const float mean_next = r2_next / static_cast<float>(std::max(pairs_next, 1));
+  bool persistent = false;
+  for (std::size_t m = 0; m < n && !persistent; ++m) {
+    persistent = open[m] != 0 && tracks_[m].break_run >= kRegionBreakFrames;
+  }
+  bool accept = persistent && broken_now >= kRegionMinBroken && kRegionGain * mean_next < mean_now;
+  if (!accept && candidate < kMaxPoints && labeled_next > labeled_now &&
+      mean_next <= kRegionCompleteR2 * mean_now) {
+    // The candidate's point: the free one nearest where the candidate is expected.
+    const Vec3f expect = candidate_expect(cands_[candidate]);
+    int qc = -1;
+    float best = config_.gate_max_mm * config_.gate_max_mm;
+    for (std::size_t i = 0; i < nr; ++i) {
+      const auto q = static_cast<std::size_t>(rsrc[i]);
+      const float d2 = (pts_[q] - expect).squaredNorm();
+      if (owner_[q] == -1 && d2 < best) {
+        best = d2;
+        qc = rsrc[i];
+      }
+    }
+    for (std::size_t m = 0; m < n && qc >= 0; ++m) {
+      if (open[m] != 0 && next[m] == qc) {
+        // ... and that marker could not take it beside the old labels: it breaks a distance
+        // to them (else the relabel is not what makes it fit).
+        int broken = 0;
+        (void)pair_misfit(m, pts_[static_cast<std::size_t>(qc)], n, nullptr, &broken);
+        accept = now[m] < 0 && broken > 0 && !coexisted(m, candidate);
+      }
+    }
+  }
+  if (!accept) {
+    return;
+  }
+  for (std::size_t m = 0; m < n; ++m) {
+    if (open[m] != 0 && now[m] >= 0) {
+      owner_[static_cast<std::size_t>(now[m])] = -1;
+      fate_[static_cast<std::size_t>(now[m])] = PointFate::kGhost;
+      tracks_[m].point = -1;
+    }
+  }
+  for (std::size_t m = 0; m < n; ++m) {
+    if (open[m] != 0 && next[m] >= 0) {
+      assign(m, next[m], sids_[static_cast<std::size_t>(next[m])]);
+      tracks_[m].break_run = 0;
+    }
+  }
+  // Chains and cycles of "took the point the next one held": a hidden marker at a chain's
+  // head, a free point at its tail.
+  std::array<std::uint8_t, kMaxMarkers> done{};
+  for (std::size_t m = 0; m < n; ++m) {
+    if (open[m] == 0 || done[m] != 0 || next[m] < 0 || next[m] == now[m]) {
+      continue;
+    }
+    // Start where the chain starts: a marker whose old point no one took over.
+    std::size_t head = m;
+    for (std::size_t guard = 0; guard < n; ++guard) {
+      std::size_t prev = n;
+      for (std::size_t k = 0; k < n; ++k) {
+        if (open[k] != 0 && now[head] >= 0 && next[k] == now[head] && k != head) {
+          prev = k;
+        }
+      }
+      if (prev == n || prev == m) {
+        break;
+      }
+      head = prev;
+    }
+    std::size_t a = head;
+    done[a] = 1;
+    for (std::size_t guard = 0; guard < n; ++guard) {
+      std::size_t b = n;
+      for (std::size_t k = 0; k < n; ++k) {
+        if (open[k] != 0 && next[a] >= 0 && now[k] == next[a] && k != a) {
+          b = k;
+        }
+      }
+      if (b == n || done[b] != 0) {
+        break;
+      }
+      report_exchange(a, b);
+      done[b] = 1;
+      a = b;
+    }
+  }
+}
+
 void Engine::exchange_points(std::size_t a, std::size_t b) noexcept {
   // A relabel: a and b swap this frame's points; reported for the lag buffer's look-back.
   Track& ta = tracks_[a];
@@ -1491,6 +1838,10 @@ void Engine::exchange_points(std::size_t a, std::size_t b) noexcept {
   std::swap(ta.point, tb.point);
   owner_[static_cast<std::size_t>(ta.point)] = static_cast<std::int16_t>(a);
   owner_[static_cast<std::size_t>(tb.point)] = static_cast<std::int16_t>(b);
+  report_exchange(a, b);
+}
+
+void Engine::report_exchange(std::size_t a, std::size_t b) noexcept {
   ++counters_.relabels;
   LabelCorrection c;
   c.kind = LabelCorrection::Kind::kExchange;

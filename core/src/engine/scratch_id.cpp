@@ -74,8 +74,9 @@ Status ScratchIdentifier::configure(const MarkerModel* model,
 ScratchResult ScratchIdentifier::identify(const Vec3f* anchor_mm, const std::uint8_t* anchored,
                                           const Vec3f* points, std::size_t npoints,
                                           bool allow_fresh, std::uint32_t budget,
-                                          std::int16_t* point_of_marker) noexcept {
-  begin(anchor_mm, anchored, points, npoints, allow_fresh, budget);
+                                          std::int16_t* point_of_marker,
+                                          const std::uint8_t* open) noexcept {
+  begin(anchor_mm, anchored, points, npoints, allow_fresh, budget, open);
   while (!run(~std::uint32_t{0})) {
   }
   return result(point_of_marker);
@@ -83,7 +84,7 @@ ScratchResult ScratchIdentifier::identify(const Vec3f* anchor_mm, const std::uin
 
 void ScratchIdentifier::begin(const Vec3f* anchor_mm, const std::uint8_t* anchored,
                               const Vec3f* points, std::size_t npoints, bool allow_fresh,
-                              std::uint32_t budget) noexcept {
+                              std::uint32_t budget, const std::uint8_t* open) noexcept {
   n_ = model_ == nullptr ? 0 : model_->marker_count;
   depth_ = 0;
   work_ = 0;
@@ -134,7 +135,7 @@ void ScratchIdentifier::begin(const Vec3f* anchor_mm, const std::uint8_t* anchor
   trail_size_ = 0;  // the anchors' narrowing is never undone
   if (!allow_fresh) {
     for (std::size_t m = 0; m < n_; ++m) {
-      in_comp_[m] = anchored_[m] != 0 ? 0 : 1;
+      in_comp_[m] = anchored_[m] == 0 && (open == nullptr || open[m] != 0) ? 1 : 0;
     }
     start_component_search(budget_);
   } else {

@@ -783,6 +783,90 @@ TEST_CASE("a re-acquired pair with one other distance each is exchanged on summe
 
 namespace {
 
+// Anchors K0-K2 in a plane; B (3) and C (4), 15 mm apart, mirror images of each other across
+// that plane (the same distances to every anchor); A (5) on B's side, 52.5 mm from B and
+// 67.5 mm from C, and tight to K0. Static.
+std::vector<Vec3f> mirror_pair_scene() {
+  const Vec3f o(300.0F, 200.0F, 1000.0F);
+  return {o + Vec3f(-60.0F, 0.0F, 0.0F), o + Vec3f(60.0F, 0.0F, 0.0F),
+          o + Vec3f(0.0F, 80.0F, 0.0F),  o + Vec3f(0.0F, 30.0F, 7.5F),
+          o + Vec3f(0.0F, 30.0F, -7.5F), o + Vec3f(0.0F, 30.0F, 60.0F)};
+}
+
+}  // namespace
+
+TEST_CASE("a pair held crosswise is labeled again when the point of a hidden neighbour is left",
+          "[engine][relabel][region]") {
+  // B is hidden in frames 20-29; when it comes back C is hidden for that frame and the capture
+  // system gives B's point C's source id: C's track takes it, and B takes C's point when C is
+  // seen again. B and C fit the anchors either way, so nothing is broken and no exchange gains:
+  // they stay crosswise. A, seen in frames 0-9, is back from frame 50: its point fits K0 but
+  // not the crosswise B and C, so it is left to a candidate track. After kRegionCandidateAge
+  // frames of that, A, B, C and K0 are labeled again (anchored on K1 and K2): the labeling that
+  // also labels A is the true one.
+  const std::vector<Vec3f> pos = mirror_pair_scene();
+  const core::engine::MarkerModel model = pairs_model({"K0", "K1", "K2", "B", "C", "A"}, pos,
+                                                      {{0, 1, 0.5F},
+                                                       {0, 2, 0.5F},
+                                                       {1, 2, 0.5F},
+                                                       {0, 3, 0.5F},
+                                                       {1, 3, 0.5F},
+                                                       {2, 3, 0.5F},
+                                                       {0, 4, 0.5F},
+                                                       {1, 4, 0.5F},
+                                                       {2, 4, 0.5F},
+                                                       {3, 4, 0.5F},
+                                                       {3, 5, 0.5F},
+                                                       {4, 5, 0.5F},
+                                                       {0, 5, 0.5F}},
+                                                      300.0F);
+  for (const bool region : {false, true}) {
+    INFO("region relabel " << (region ? "on" : "off"));
+    Run r;
+    EngineConfig cfg = config200();
+    cfg.region_relabel = region;
+    REQUIRE(r.engine->configure(model, cfg) == core::Status::kOk);
+    FrameBuilder fb(6);
+    int crosswise_before_a = 0;
+    int wrong_late = 0;
+    unsigned relabels = 0;
+    for (int f = 0; f < 90; ++f) {
+      fb.hidden[5] = f >= 10 && f < 50;
+      fb.hidden[3] = f >= 20 && f < 30;
+      fb.hidden[4] = f == 30;
+      if (f == 30) {
+        fb.ids[3] = fb.ids[4];
+        fb.ids[4] = 99;
+      }
+      if (f == 50) {
+        fb.ids[5] = 77;
+      }
+      r.step(fb, pos);
+      relabels += r.out.counters.relabels;
+      INFO("frame " << f);
+      if (f < 20) {
+        REQUIRE(r.correct(3));
+        REQUIRE(r.correct(4));
+      }
+      if (f >= 35 && f < 50) {
+        crosswise_before_a += (r.correct(3) || r.correct(4)) ? 0 : 1;
+      }
+      if (f >= 65) {
+        wrong_late += (r.correct(3) && r.correct(4) && r.correct(5)) ? 0 : 1;
+      }
+    }
+    REQUIRE(crosswise_before_a == 15);  // the case: B and C crosswise until A comes back
+    if (region) {
+      CHECK(wrong_late == 0);
+      CHECK(relabels >= 1U);
+    } else {
+      CHECK(wrong_late == 25);
+    }
+  }
+}
+
+namespace {
+
 // Two midline markers S (0) and T (1) on a vertical axis and a left / right pair L (2) and R
 // (3) placed symmetrically to them (loose distances to both, std 10 mm): L and R fit S and T
 // either way. While L and R are hidden (frames 20-59) the pair turns by 60 degrees about the

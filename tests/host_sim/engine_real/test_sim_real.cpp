@@ -270,6 +270,31 @@ TEST_CASE("a hidden marker does not take a point another fits as well or its mat
   }
 }
 
+TEST_CASE("a group of markers that holds the wrong points is labeled again",
+          "[sim][real][relabel]") {
+  // Fault seeds outside the 1-16 the rules were tuned on. The serve's feet and racket hand:
+  // the engine held two markers crosswise where their neighbours' loose distances cannot tell
+  // (seed 25: LHEE and LTOE, LANK's point left over, for 400 frames; seed 19: RFIN and RWRB,
+  // RFRM's point left over), or followed a shift along a chain. The group is labeled again
+  // when its points break distances for 5 frames or when a hidden member's point lives on as
+  // a candidate (reidentify_region). Without it: 92.35 %, 96.22 % and 98.50 %; 16, 5 and 1
+  // swaps > 10 frames.
+  struct Case {
+    std::uint64_t seed;
+    double min_accuracy;
+    std::size_t max_long_swaps;
+  };
+  for (const Case c : {Case{25, 0.996, 2}, Case{19, 0.993, 2}, Case{34, 0.997, 1}}) {
+    INFO("seed " << c.seed);
+    const engine::SimResult r =
+        simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
+                 engine::FaultProfile{}, 0, 0, 0, c.seed)
+            .result;
+    CHECK(r.accuracy >= c.min_accuracy);
+    CHECK(r.long_swaps <= c.max_long_swaps);
+  }
+}
+
 TEST_CASE("a marker followed frame by frame keeps its point through a stretch",
           "[sim][real][consistency]") {
   // A marker continuing its own track inside its prediction's error gate: when provisional

@@ -158,6 +158,10 @@ struct EngineConfig {
   /// 61 overruns in 6000 cycles and one without it none, but other runs without it had 75 and
   /// 354 (docs/PERFORMANCE.md): the cap's effect on the daemon is not established.
   std::uint32_t candidate_budget = 10000000;
+  /// Label a group of measured markers again by the structure search when their points break
+  /// distances among themselves for 5 frames, or when a candidate track that a hidden
+  /// neighbour of theirs could be lives on unidentified for 5 (docs/ENGINE.md, step 7f).
+  bool region_relabel = true;
   /// Health: degraded when at least this share of markers is filled or missing.
   float degraded_share = 0.25F;
 };
@@ -270,6 +274,9 @@ class Engine {
     // both were measured (repair_swaps (c), pairs with few other measured constraints).
     float swap_evidence = 0.0F;
     std::int16_t swap_partner = -1;
+    // Consecutive frames this marker's point broke a distance to a measured neighbour
+    // (reidentify_region).
+    std::uint8_t break_run = 0;
   };
   struct Candidate {
     Vec3f pos_mm = Vec3f::Zero();
@@ -305,7 +312,16 @@ class Engine {
   bool neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept;
   void repair_swaps() noexcept;
   void exchange_points(std::size_t a, std::size_t b) noexcept;
+  /// Counts a relabel and reports the exchange of a's and b's labels to the lag buffer.
+  void report_exchange(std::size_t a, std::size_t b) noexcept;
   void repair_mirrors() noexcept;
+  void reidentify_region() noexcept;
+  /// candidate: the candidate track that started the search (kMaxPoints: broken distances).
+  void relabel_region(const std::uint8_t* open, std::size_t candidate) noexcept;
+  /// Broken distances (|e| > 1) and sum of e^2 over the measured pairs with a marker of
+  /// `region`, each pair once, for the labeling point_of[m] (-1 = unlabeled).
+  void region_fit(const std::uint8_t* region, const std::int16_t* point_of, int* pairs, int* broken,
+                  float* r2) const noexcept;
   [[nodiscard]] std::size_t just_lost_owner(std::size_t m, std::size_t k, const Vec3f& cp,
                                             const std::int16_t* pom) const noexcept;
   float pair_misfit(std::size_t m, const Vec3f& pos, std::size_t skip, int* checked = nullptr,

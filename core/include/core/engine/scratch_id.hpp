@@ -54,14 +54,18 @@ class ScratchIdentifier {
   /// anchored[m] != 0: marker m's position is anchor_mm[m] and it is not relabeled. points:
   /// the free points. allow_fresh: markers without a known neighbour may take any point
   /// (scratch); otherwise they stay unlabeled. point_of_marker[m] receives the point index or -1.
+  /// open (only without allow_fresh; nullptr = every marker): the markers searched; a marker
+  /// neither anchored nor open is left out (unlabeled, constrains nothing).
   ScratchResult identify(const Vec3f* anchor_mm, const std::uint8_t* anchored, const Vec3f* points,
                          std::size_t npoints, bool allow_fresh, std::uint32_t budget,
-                         std::int16_t* point_of_marker) noexcept;
+                         std::int16_t* point_of_marker,
+                         const std::uint8_t* open = nullptr) noexcept;
 
   /// Starts a search as identify() does (the points and anchors are copied); nothing is
   /// searched yet. A search already under way is abandoned.
   void begin(const Vec3f* anchor_mm, const std::uint8_t* anchored, const Vec3f* points,
-             std::size_t npoints, bool allow_fresh, std::uint32_t budget) noexcept;
+             std::size_t npoints, bool allow_fresh, std::uint32_t budget,
+             const std::uint8_t* open = nullptr) noexcept;
   /// Advances the search by about `quantum` distance checks; true when it has finished (then
   /// result() holds the labeling). Without a search under way: true.
   bool run(std::uint32_t quantum) noexcept;
