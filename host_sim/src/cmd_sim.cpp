@@ -28,6 +28,7 @@ void add_sim_command(CLI::App& app, int& exit_code) {
     std::string predictor = "avg";
     bool no_rigid = false;
     bool no_constraints = false;
+    bool no_region_relabel = false;
     bool print_profile = false;
     std::size_t learn_first = 0;
     std::size_t learn_last = 0;
@@ -56,6 +57,8 @@ void add_sim_command(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember({"avg", "kalman"}));
   cmd->add_flag("--no-rigid", a->no_rigid, "Do not use rigid cluster fits");
   cmd->add_flag("--no-constraints", a->no_constraints, "Do not use distance-constraint correction");
+  cmd->add_flag("--no-region-relabel", a->no_region_relabel,
+                "Do not label groups of markers again (docs/ENGINE.md, step 7f)");
   cmd->add_option("--confirm-frames", a->confirm_frames,
                   "Frames a new track is held as a candidate before it may be identified "
                   "(with --lag, its earlier frames are labeled back)")
@@ -109,6 +112,7 @@ void add_sim_command(CLI::App& app, int& exit_code) {
                                    : core::engine::OwnPredictor::kAverageVelocity;
     opt.engine.use_rigid = !a->no_rigid;
     opt.engine.use_constraints = !a->no_constraints;
+    opt.engine.region_relabel = !a->no_region_relabel;
     opt.engine.confirm_frames = a->confirm_frames;
     opt.engine.scratch_step_work = a->scratch_step_work;
     opt.lag_frames = a->lag;

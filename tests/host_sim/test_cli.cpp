@@ -13,6 +13,9 @@ TEST_CASE("gapless --version and --help") {
   const auto h = run_gapless("demo --help");
   CHECK(h.code == 0);
   CHECK(h.out.find("--seconds") != std::string::npos);
+  const auto s = run_gapless("sim --help");
+  CHECK(s.code == 0);
+  CHECK(s.out.find("--no-region-relabel") != std::string::npos);
 }
 
 TEST_CASE("gapless rejects unknown commands with one line and a non-zero exit") {
