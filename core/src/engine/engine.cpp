@@ -1512,15 +1512,14 @@ void Engine::region_fit(const std::uint8_t* region, const std::int16_t* point_of
   *broken = 0;
   *r2 = 0.0F;
   for (std::size_t a = 0; a < model_.marker_count; ++a) {
-    if (point_of[a] < 0) {
+    if (region[a] == 0 || point_of[a] < 0) {
       continue;
     }
     const Vec3f& pa = pts_[static_cast<std::size_t>(point_of[a])];
     for (const Neighbor& nb : adj_[a]) {
       const std::size_t b = nb.other;
-      if (point_of[b] < 0 || (region[a] == 0 && region[b] == 0) ||
-          (region[a] != 0 && region[b] != 0 && b < a)) {
-        continue;  // each pair with a region marker once
+      if (point_of[b] < 0 || (region[b] != 0 && b < a)) {
+        continue;  // each pair with a region marker once (from its region end)
       }
       const float e =
           ((pts_[static_cast<std::size_t>(point_of[b])] - pa).norm() - nb.mean_mm) / nb.tol_mm;

@@ -293,6 +293,16 @@ TEST_CASE("a group of markers that holds the wrong points is labeled again",
     CHECK(r.accuracy >= c.min_accuracy);
     CHECK(r.long_swaps <= c.max_long_swaps);
   }
+  // A pair between the group and a marker outside it counts once: counted from both ends,
+  // L.Heel's one distance broken for 12 frames at the heel strike (the walk's seed 32) read
+  // as two, and its point went to the hidden L.Midfoot.Sup (99.38 %, one swap > 10 frames).
+  const engine::SimResult w = simulate(
+                                  "opensim-org+opensim-models/Pipelines/Gait10dof18musc/"
+                                  "ExperimentalData/subject01_walk.trc",
+                                  engine::FaultProfile{}, 0, 0, 0, /*seed=*/32)
+                                  .result;
+  CHECK(w.accuracy >= 0.999);
+  CHECK(w.long_swaps == 0);
 }
 
 TEST_CASE("a marker followed frame by frame keeps its point through a stretch",
