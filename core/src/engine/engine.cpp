@@ -1536,13 +1536,13 @@ void Engine::reidentify_region() noexcept {
   // right arm at the racket swing, seed 27: RSHO on RUPA's point, RUPA on RELB's, RELB on
   // RFRM's, each distance across a joint off by 1.2 to 2.2 tolerances, not the majority the
   // consistency rule needs, for 200 frames). Exchanges of two points cannot undo a shift. The
-  // markers in the broken pairs and their hidden constraint neighbours, one connected group at
-  // a time, are labeled again by the structure search (relabel_region).
+  // markers joined by broken pairs and their hidden constraint neighbours, one group at a
+  // time, are labeled again by the structure search (relabel_region).
   const std::size_t n = model_.marker_count;
   if (!config_.region_relabel || !model_.has_structure() || scratch_job_) {
     return;
   }
-  // |d - mean| > tol, on squared distances (no root, no division: every pair, every frame).
+  // |d - mean| > tol (on squared distances).
   const auto breaks = [this](std::size_t a, const Neighbor& nb) {
     const int pa = tracks_[a].point;
     const int pb = tracks_[nb.other].point;
@@ -1658,7 +1658,8 @@ void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate) noe
   // kRegionBreakFrames frames (at least kRegionMinBroken now) and the new one fits
   // kRegionGain times better (mean e^2 per pair); or, for a search a candidate track started
   // (`candidate` < kMaxPoints), when it labels more markers, fits no worse, and the
-  // candidate's point goes to a hidden marker the candidate was not seen beside. Corrections
+  // candidate's point goes to a hidden marker the candidate was not seen beside and that
+  // breaks a distance to the old labels (the relabel is what makes it fit). Corrections
   // for the lag buffer: a series of exchanges along each chain of markers that took a point
   // another one held.
   const std::size_t n = model_.marker_count;
