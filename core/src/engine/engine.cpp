@@ -167,7 +167,8 @@ constexpr float kRegionGain = 2.0F;
 // on average than kRegionCompleteR2 x the old one. A group or a candidate is searched again
 // every kRegionRetryFrames frames while it lasts: a group the search cannot mend (a skin
 // marker stretched for a while) costs one search in four frames (in the callgrind benchmark,
-// 64 markers + 16 ghosts, a search every frame cost 0.25k instructions per frame more).
+// 64 markers + 16 ghosts, an earlier form of the rule that searched every frame cost 0.25k
+// instructions per frame more).
 constexpr int kRegionCandidateAge = 5;
 constexpr int kRegionMaxSearches = 2;
 constexpr int kRegionRetryFrames = 4;
@@ -1704,14 +1705,27 @@ void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate) noe
   std::array<std::int16_t, kMaxMarkers> pom{};
   (void)scratch_.identify(anchor.data(), anchored.data(), rpts.data(), nr, false,
                           config_.candidate_budget, pom.data(), open);
+  // The group's labelings both ways: next[m] / now[m] per marker, and per point the group
+  // marker that held it (old_of) and the one that takes it (new_of); -1 = none.
   std::array<std::int16_t, kMaxMarkers> next = now;
+  std::array<std::int16_t, kMaxPoints> old_of;
+  std::array<std::int16_t, kMaxPoints> new_of;
+  old_of.fill(-1);
+  new_of.fill(-1);
   int labeled_now = 0;
   int labeled_next = 0;
   for (std::size_t m = 0; m < n; ++m) {
-    if (open[m] != 0) {
-      next[m] = pom[m] >= 0 ? rsrc[static_cast<std::size_t>(pom[m])] : std::int16_t{-1};
-      labeled_now += now[m] >= 0 ? 1 : 0;
-      labeled_next += next[m] >= 0 ? 1 : 0;
+    if (open[m] == 0) {
+      continue;
+    }
+    next[m] = pom[m] >= 0 ? rsrc[static_cast<std::size_t>(pom[m])] : std::int16_t{-1};
+    if (now[m] >= 0) {
+      old_of[static_cast<std::size_t>(now[m])] = static_cast<std::int16_t>(m);
+      ++labeled_now;
+    }
+    if (next[m] >= 0) {
+      new_of[static_cast<std::size_t>(next[m])] = static_cast<std::int16_t>(m);
+      ++labeled_next;
     }
   }
   // Every point the group held stays held: a relabeling moves points between the markers
@@ -1722,11 +1736,7 @@ void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate) noe
       continue;
     }
     moved = moved || next[m] != now[m];
-    bool kept = false;
-    for (std::size_t k = 0; k < n && !kept; ++k) {
-      kept = open[k] != 0 && next[k] == now[m];
-    }
-    if (!kept) {
+    if (new_of[static_cast<std::size_t>(now[m])] < 0) {
       return;
     }
   }
@@ -1765,14 +1775,14 @@ void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate) noe
         qc = rsrc[i];
       }
     }
-    for (std::size_t m = 0; m < n && qc >= 0; ++m) {
-      if (open[m] != 0 && next[m] == qc) {
-        // ... and that marker could not take it beside the old labels: it breaks a distance
-        // to them (else the relabel is not what makes it fit).
-        int broken = 0;
-        (void)pair_misfit(m, pts_[static_cast<std::size_t>(qc)], n, nullptr, &broken);
-        accept = now[m] < 0 && broken > 0 && !coexisted(m, candidate);
-      }
+    const int m = qc >= 0 ? new_of[static_cast<std::size_t>(qc)] : -1;
+    if (m >= 0) {
+      // ... and that marker could not take it beside the old labels: it breaks a distance
+      // to them (else the relabel is not what makes it fit).
+      const auto mm = static_cast<std::size_t>(m);
+      int broken = 0;
+      (void)pair_misfit(mm, pts_[static_cast<std::size_t>(qc)], n, nullptr, &broken);
+      accept = now[mm] < 0 && broken > 0 && !coexisted(mm, candidate);
     }
   }
   if (!accept) {
@@ -1793,40 +1803,34 @@ void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate) noe
   }
   // Chains and cycles of "took the point the next one held": a hidden marker at a chain's
   // head, a free point at its tail.
+  // The marker that took m's old point, and the one whose old point m took (-1: none).
+  const auto taker = [&](std::size_t m) {
+    return now[m] >= 0 ? static_cast<int>(new_of[static_cast<std::size_t>(now[m])]) : -1;
+  };
+  const auto giver = [&](std::size_t m) {
+    return next[m] >= 0 ? static_cast<int>(old_of[static_cast<std::size_t>(next[m])]) : -1;
+  };
   std::array<std::uint8_t, kMaxMarkers> done{};
   for (std::size_t m = 0; m < n; ++m) {
     if (open[m] == 0 || done[m] != 0 || next[m] < 0 || next[m] == now[m]) {
       continue;
     }
-    // Start where the chain starts: a marker whose old point no one took over.
+    // Start where the chain starts: a marker whose old point no one took over (in a cycle,
+    // the marker before m).
     std::size_t head = m;
     for (std::size_t guard = 0; guard < n; ++guard) {
-      std::size_t prev = n;
-      for (std::size_t k = 0; k < n; ++k) {
-        if (open[k] != 0 && now[head] >= 0 && next[k] == now[head] && k != head) {
-          prev = k;
-        }
-      }
-      if (prev == n || prev == m) {
+      const int prev = taker(head);
+      if (prev < 0 || static_cast<std::size_t>(prev) == m) {
         break;
       }
-      head = prev;
+      head = static_cast<std::size_t>(prev);
     }
     std::size_t a = head;
     done[a] = 1;
-    for (std::size_t guard = 0; guard < n; ++guard) {
-      std::size_t b = n;
-      for (std::size_t k = 0; k < n; ++k) {
-        if (open[k] != 0 && next[a] >= 0 && now[k] == next[a] && k != a) {
-          b = k;
-        }
-      }
-      if (b == n || done[b] != 0) {
-        break;
-      }
-      report_exchange(a, b);
-      done[b] = 1;
-      a = b;
+    for (int b = giver(a); b >= 0 && done[static_cast<std::size_t>(b)] == 0; b = giver(a)) {
+      report_exchange(a, static_cast<std::size_t>(b));
+      done[static_cast<std::size_t>(b)] = 1;
+      a = static_cast<std::size_t>(b);
     }
   }
 }
