@@ -72,6 +72,13 @@ constexpr float kCandidatePredGates = 4.0F;
 // bar's two markers, both hidden, deferred for 2-4 frames); 0.8 left seed 11 as it was.
 constexpr float kAmbiguousNearer = 0.5F;
 constexpr float kNoPrediction = 1.0e9F;
+// better_evidence_owner: another hidden marker takes the search's candidate when it fits with
+// no distance broken and at least this many times m's measured distances, and this many more.
+// The serve's fault seeds 1-64 (docs/ENGINE.md, step 9): 2 and 2 also gave LTOE's point to
+// LHEE on 3 against 1 distances (seeds 7, 29, 60, wrongly: seed 60 99.86 -> 99.62 %); 3 and 3
+// leave those and keep the 4 seeds mended.
+constexpr int kEvidenceFactor = 3;
+constexpr int kEvidenceMargin = 3;
 // ambiguous_take: a prediction of m farther than this many gates from the candidate counts as
 // none (the serve's seed 5: RTIB, its prediction 369 mm off with a 100 mm gate, took RTOE's
 // point against the heel alone, which both fit, and held it for 25 frames; 99.76 -> 99.83 %).
@@ -2186,6 +2193,41 @@ bool Engine::ambiguous_take(std::size_t m, std::size_t k, const Vec3f& cp,
   return false;
 }
 
+std::size_t Engine::better_evidence_owner(std::size_t m, std::size_t k, const Vec3f& cp,
+                                          const std::int16_t* pom) const noexcept {
+  // The search ranks labelings of as many markers by their summed squared residuals, so a
+  // marker with one measured distance beats one with seven that each fit a little less. A
+  // hidden marker the search left out (not seen beside the candidate, the point within its
+  // candidate reach, or for a lost one not far from its hidden mates) that fits the point
+  // with kEvidenceFactor times m's measured distances and kEvidenceMargin more, none broken
+  // (and no more than m's), is the owner; the one with the most distances wins. Case: the
+  // serve's seed 42, the hidden RUPA took the lost RBAK's point on its one distance to RSHO
+  // (e = -0.82) while RBAK's seven fitted, and held it for 190 frames (98.85 -> 99.75 %).
+  int checked = 0;
+  const float bad = constraint_score(m, cp, &checked);
+  std::size_t owner = m;
+  int most = std::max(kEvidenceFactor * checked, checked + kEvidenceMargin) - 1;
+  for (std::size_t o = 0; o < model_.marker_count; ++o) {
+    const Track& to = tracks_[o];
+    if (o == m || to.point >= 0 || pom[o] >= 0 || to.state == TrackState::kUnseen ||
+        coexisted(o, k)) {
+      continue;
+    }
+    if (to.src != PredictionSource::kNone
+            ? (cp - to.pred_mm).norm() > kCandidatePredGates * to.gate_mm
+            : far_from_hidden_mates(o, cp, pom)) {
+      continue;
+    }
+    int oc = 0;
+    const float ob = constraint_score(o, cp, &oc);
+    if (oc > most && ob <= 0.0F && ob <= bad) {
+      most = oc;
+      owner = o;
+    }
+  }
+  return owner;
+}
+
 void Engine::identify_candidates() noexcept {
   if (scratch_job_) {
     return;  // the points belong to the search from scratch under way
@@ -2254,7 +2296,7 @@ void Engine::identify_candidates() noexcept {
           continue;  // another hidden marker fits as well (the serve's RASI on LASI's point)
         }
         taken[ci] = 1;
-        take(just_lost_owner(m, k, cp, pom.data()), ci);
+        take(just_lost_owner(better_evidence_owner(m, k, cp, pom.data()), k, cp, pom.data()), ci);
       }
     }
   }

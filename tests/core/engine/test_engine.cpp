@@ -1028,6 +1028,76 @@ TEST_CASE("a hidden marker's take that a lost mate of its neighbours fits better
   CHECK(t_right >= 9);
 }
 
+TEST_CASE("a search's take on one distance goes to a lost marker that fits far more",
+          "[engine][identify][association]") {
+  // Anchors S0-S3 always seen; B (4) with tight distances to all four, U (5) with one loose
+  // distance to S0, at B's distance from S0 and 234 mm from B (outside U's gate, inside the
+  // candidate reach). B is hidden from frame 20 and lost (no prediction) from frame 66; U is
+  // hidden from frame 30 and still predicted. B's point comes back at frame 70, 2.5 mm beside
+  // its place (its distances fit, none exactly); U's one distance fits it exactly. With a
+  // reflection that fits nothing beside it, the search compares the labelings of one marker
+  // by their summed residuals and gives the point to U: without better_evidence_owner U keeps
+  // it. B fits four distances to U's one: the point is B's.
+  const Vec3f o(300.0F, 200.0F, 900.0F);
+  const std::vector<Vec3f> pos = {o,
+                                  o + Vec3f(0.0F, 80.0F, 0.0F),
+                                  o + Vec3f(0.0F, 0.0F, 80.0F),
+                                  o + Vec3f(80.0F, 0.0F, 0.0F),
+                                  o + Vec3f(-120.0F, 40.0F, 30.0F),
+                                  o + Vec3f(40.0F, -120.0F, -30.0F)};
+  const core::engine::MarkerModel model = pairs_model({"S0", "S1", "S2", "S3", "B", "U"}, pos,
+                                                      {{0, 1, 0.5F},
+                                                       {0, 2, 0.5F},
+                                                       {0, 3, 0.5F},
+                                                       {1, 2, 0.5F},
+                                                       {1, 3, 0.5F},
+                                                       {2, 3, 0.5F},
+                                                       {0, 4, 2.0F},
+                                                       {1, 4, 2.0F},
+                                                       {2, 4, 2.0F},
+                                                       {3, 4, 2.0F},
+                                                       {0, 5, 10.0F}},
+                                                      400.0F);
+  Run r;
+  EngineConfig cfg = config200();
+  cfg.max_predict_frames = 45;
+  REQUIRE(r.engine->configure(model, cfg) == core::Status::kOk);
+  FrameBuilder fb(6);
+  fb.ids.assign(6, 0);
+  // Perpendicular to B - S0: B's distance to S0 (and U's) stays as it was.
+  const Vec3f side = (pos[4] - pos[0]).cross(Vec3f(0.0F, 0.0F, 1.0F)).normalized();
+  int u_on_b = 0;
+  int b_right = 0;
+  for (int f = 0; f < 90; ++f) {
+    fb.hidden[4] = f >= 20 && f < 70;
+    fb.hidden[5] = f >= 30;
+    std::vector<Vec3f> now = pos;
+    if (f >= 70) {
+      now[4] += 2.5F * side;
+    }
+    fb.ghosts.clear();
+    if (f >= 66) {
+      fb.ghosts.push_back(o + Vec3f(0.0F, 0.0F, -250.0F));  // fits nothing
+    }
+    r.step(fb, now);
+    INFO("frame " << f);
+    if (f < 20) {
+      for (std::size_t m = 0; m < 6; ++m) {
+        REQUIRE(r.correct(m));
+      }
+    }
+    if (f == 69) {
+      REQUIRE(r.engine->prediction_source(4) == core::engine::PredictionSource::kNone);
+      REQUIRE(r.engine->prediction_source(5) != core::engine::PredictionSource::kNone);
+    }
+    const int p = r.engine->assigned_point(5);
+    u_on_b += (p >= 0 && r.truth[static_cast<std::size_t>(p)] == 4) ? 1 : 0;
+    b_right += (f >= 70 && r.correct(4)) ? 1 : 0;
+  }
+  CHECK(u_on_b == 0);
+  CHECK(b_right >= 15);
+}
+
 TEST_CASE("scratch identifier rejects the mirror image of a rigid cluster", "[engine][scratch]") {
   Scene s;
   s.marker_count = 5;

@@ -358,6 +358,10 @@ class Engine {
   [[nodiscard]] bool coexisted(std::size_t m, std::size_t k) const noexcept;
   [[nodiscard]] bool far_from_hidden_mates(std::size_t m, const Vec3f& cp,
                                            const std::int16_t* pom) const noexcept;
+  /// The search gave candidate k (at cp) to m: a hidden marker the search left out that fits
+  /// it with far more measured distances, none broken, is the owner instead; else m.
+  [[nodiscard]] std::size_t better_evidence_owner(std::size_t m, std::size_t k, const Vec3f& cp,
+                                                  const std::int16_t* pom) const noexcept;
   [[nodiscard]] bool ambiguous_take(std::size_t m, std::size_t k, const Vec3f& cp,
                                     const std::int16_t* pom) const noexcept;
   /// Where candidate c's next point is expected (its last point plus its velocity).
