@@ -169,6 +169,10 @@ constexpr float kNearMaxR2 = 1.0F;
 constexpr int kRegionBreakFrames = 5;
 constexpr int kRegionMinBroken = 2;
 constexpr float kRegionGain = 2.0F;
+// With one broken distance only, the new labeling must fit this much better (session 12, the
+// serve's fault seeds 1-64: 2x mended 19 seeds and spoilt 17, 4x 16 and 11, 8x 15 and 2, 12x
+// 15 and none, 16x 14 and none).
+constexpr float kRegionGainOneBroken = 12.0F;
 // A candidate track that lived this many frames unidentified starts the search that completes
 // its group (at most kRegionMaxSearches a frame); the group's new labeling may not fit worse
 // on average than kRegionCompleteR2 x the old one. A group or a candidate is searched again
@@ -1663,8 +1667,9 @@ void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate) noe
   // must break no distance, keep every point the group held labeled (points move between the
   // markers, free ones may be added), move at least one, and label at least as many of the
   // group's markers. It replaces the old one when the old one has broken distances for
-  // kRegionBreakFrames frames (at least kRegionMinBroken now) and the new one fits
-  // kRegionGain times better (mean e^2 per pair); or, for a search a candidate track started
+  // kRegionBreakFrames frames and the new one fits kRegionGain times better (mean e^2 per
+  // pair) when kRegionMinBroken or more are broken now, kRegionGainOneBroken times when one
+  // is; or, for a search a candidate track started
   // (`candidate` < kMaxPoints), when it labels more markers, fits no worse, and the
   // candidate's point goes to a hidden marker the candidate was not seen beside and that
   // breaks a distance to the old labels (the relabel is what makes it fit). Corrections
@@ -1767,7 +1772,8 @@ void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate) noe
   for (std::size_t m = 0; m < n && !persistent; ++m) {
     persistent = open[m] != 0 && tracks_[m].break_run >= kRegionBreakFrames;
   }
-  bool accept = persistent && broken_now >= kRegionMinBroken && kRegionGain * mean_next < mean_now;
+  const float gain = broken_now >= kRegionMinBroken ? kRegionGain : kRegionGainOneBroken;
+  bool accept = persistent && broken_now >= 1 && gain * mean_next < mean_now;
   if (!accept && candidate < kMaxPoints && labeled_next > labeled_now &&
       mean_next <= kRegionCompleteR2 * mean_now) {
     // The candidate's point: the free one nearest where the candidate is expected.

@@ -270,6 +270,19 @@ TEST_CASE("a hidden marker does not take a point another fits as well or its mat
   }
 }
 
+TEST_CASE("a candidate goes to the hidden marker that fits far more of its distances",
+          "[sim][real][identify]") {
+  // The serve's seed 42 (outside the 1-16 the rules were tuned on): the search gave the lost
+  // RBAK's point to the hidden RUPA on its one distance to RSHO (e = -0.82) while RBAK's seven
+  // fitted, and RUPA held it for 190 frames (98.85 %; better_evidence_owner: 99.75 %).
+  const engine::SimResult r =
+      simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
+               engine::FaultProfile{}, 0, 0, 0, /*seed=*/42)
+          .result;
+  CHECK(r.accuracy >= 0.997);
+  CHECK(r.long_swaps <= 1);
+}
+
 TEST_CASE("a group of markers that holds the wrong points is labeled again",
           "[sim][real][relabel]") {
   // Fault seeds outside the 1-16 the rules were tuned on. The serve's feet and racket hand:
@@ -284,7 +297,10 @@ TEST_CASE("a group of markers that holds the wrong points is labeled again",
     double min_accuracy;
     std::size_t max_long_swaps;
   };
-  for (const Case c : {Case{25, 0.996, 2}, Case{19, 0.993, 2}, Case{34, 0.997, 1}}) {
+  // Seed 63: one distance broken for a while, and a labeling of the group that fits 12 times
+  // better (kRegionGainOneBroken; 99.11 % and 1 swap with the two-broken rule alone).
+  for (const Case c :
+       {Case{25, 0.996, 2}, Case{19, 0.993, 2}, Case{34, 0.997, 1}, Case{63, 0.995, 0}}) {
     INFO("seed " << c.seed);
     const engine::SimResult r =
         simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
