@@ -184,6 +184,9 @@ constexpr int kRegionCandidateAge = 5;
 constexpr int kRegionMaxSearches = 2;
 constexpr int kRegionRetryFrames = 4;
 constexpr float kRegionCompleteR2 = 1.0F;
+// A rigid cluster's layout rejects a mirror image from this many members on (three points fit
+// a triangle's mirror image too).
+constexpr std::size_t kMinChiralMembers = 4;
 
 }  // namespace
 
@@ -1661,7 +1664,59 @@ void Engine::reidentify_region() noexcept {
   }
 }
 
-void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate) noexcept {
+bool Engine::chiral_part(const std::uint8_t* open, std::uint8_t* part) const noexcept {
+  // The components of `open` (joined through constraints among open markers) that no measured
+  // marker outside it constrains, and that hold a whole rigid cluster of kMinChiralMembers or
+  // more.
+  const std::size_t n = model_.marker_count;
+  std::array<std::uint8_t, kMaxMarkers> seen{};
+  std::array<std::uint8_t, kMaxMarkers> queue{};
+  bool any = false;
+  for (std::size_t m = 0; m < n; ++m) {
+    part[m] = 0;
+  }
+  for (std::size_t root = 0; root < n; ++root) {
+    if (open[root] == 0 || seen[root] != 0) {
+      continue;
+    }
+    std::size_t size = 0;
+    queue[size++] = static_cast<std::uint8_t>(root);
+    seen[root] = 1;
+    bool anchored = false;
+    for (std::size_t head = 0; head < size; ++head) {
+      for (const Neighbor& nb : adj_[queue[head]]) {
+        if (open[nb.other] == 0) {
+          anchored = anchored || tracks_[nb.other].point >= 0;
+        } else if (seen[nb.other] == 0) {
+          seen[nb.other] = 1;
+          queue[size++] = nb.other;
+        }
+      }
+    }
+    if (anchored) {
+      continue;
+    }
+    std::array<std::uint8_t, kMaxMarkers> in{};
+    for (std::size_t k = 0; k < size; ++k) {
+      in[queue[k]] = 1;
+    }
+    bool chiral = false;
+    for (const Cluster& cl : model_.clusters) {
+      bool all = cl.members.size() >= kMinChiralMembers;
+      for (const MarkerIndex mm : cl.members) {
+        all = all && in[mm] != 0;
+      }
+      chiral = chiral || all;
+    }
+    for (std::size_t k = 0; k < size && chiral; ++k) {
+      part[queue[k]] = 1;
+      any = true;
+    }
+  }
+  return any;
+}
+
+void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate, bool fresh) noexcept {
   // The group is labeled again by the structure search, anchored on every other measured
   // marker, over its points and the free ones within 2 x gate_max_mm of it. The new labeling
   // must break no distance, keep every point the group held labeled (points move between the
@@ -1715,7 +1770,7 @@ void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate) noe
     }
   }
   std::array<std::int16_t, kMaxMarkers> pom{};
-  (void)scratch_.identify(anchor.data(), anchored.data(), rpts.data(), nr, false,
+  (void)scratch_.identify(anchor.data(), anchored.data(), rpts.data(), nr, fresh,
                           config_.candidate_budget, pom.data(), open);
   // The group's labelings both ways: next[m] / now[m] per marker, and per point the group
   // marker that held it (old_of) and the one that takes it (new_of); -1 = none.
@@ -1749,6 +1804,15 @@ void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate) noe
     }
     moved = moved || next[m] != now[m];
     if (new_of[static_cast<std::size_t>(now[m])] < 0) {
+      // A part of the group the anchors do not reach (its markers' distances lead only to
+      // each other: a forearm and its hand) gets nothing from the search. Such a part that
+      // holds a whole rigid cluster of kMinChiralMembers or more (whose layout rejects a
+      // mirror image) is searched from scratch, seeded; the rest stays as it is (one level:
+      // a fresh search does not come here again).
+      std::array<std::uint8_t, kMaxMarkers> part{};
+      if (!fresh && chiral_part(open, part.data())) {
+        relabel_region(part.data(), candidate, true);
+      }
       return;
     }
   }

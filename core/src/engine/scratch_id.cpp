@@ -143,7 +143,9 @@ void ScratchIdentifier::begin(const Vec3f* anchor_mm, const std::uint8_t* anchor
     // constraint, so each is labeled on its own (jointly, the seeds of every component would
     // multiply), and its labeling is then fixed like an anchor. Inside a component, a marker
     // whose chain to the labeled ones is broken (an absent marker) may seed again.
-    done_.fill(0);
+    for (std::size_t m = 0; m < n_; ++m) {
+      done_[m] = open != nullptr && open[m] == 0 ? 1 : 0;  // left out: unlabeled
+    }
     stage_ = Stage::kNextComponent;
   }
 }

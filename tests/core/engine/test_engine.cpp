@@ -1123,6 +1123,37 @@ TEST_CASE("scratch identifier rejects the mirror image of a rigid cluster", "[en
   }
 }
 
+TEST_CASE("scratch search from scratch over an open mask labels only the open markers",
+          "[engine][scratch]") {
+  // Both bodies' points, shuffled, no anchors, seeding allowed, body A (0-3) open: A is
+  // labeled (its component seeded), B (4-7) is left out though its points fit it.
+  const Scene s = two_bodies();
+  const core::engine::MarkerModel model = model_of(s, true, true);
+  const std::vector<Vec3f> pos = s.positions(3);
+  std::vector<Vec3f> pts = pos;
+  std::mt19937 rng(11);
+  std::shuffle(pts.begin(), pts.end(), rng);
+  auto id = std::make_unique<core::engine::ScratchIdentifier>();
+  REQUIRE(id->configure(&model, core::engine::ScratchParams{}) == core::Status::kOk);
+  std::array<std::uint8_t, core::kMaxMarkers> open{};
+  for (std::size_t m = 0; m < 4; ++m) {
+    open[m] = 1;
+  }
+  std::array<std::int16_t, core::kMaxMarkers> pom{};
+  const auto r =
+      id->identify(nullptr, nullptr, pts.data(), pts.size(), true, 200000, pom.data(), open.data());
+  CHECK(r.labeled == 4);
+  for (std::size_t m = 0; m < 8; ++m) {
+    INFO("marker " << m);
+    if (m < 4) {
+      REQUIRE(pom[m] >= 0);
+      CHECK((pts[static_cast<std::size_t>(pom[m])] - pos[m]).norm() < 1e-3F);
+    } else {
+      CHECK(pom[m] == -1);
+    }
+  }
+}
+
 TEST_CASE("scratch search run in small quanta gives the one-shot labeling", "[engine][scratch]") {
   // Three bodies of 7 markers with loose distances (many partial fits: a search that needs
   // its branch and bound) plus ghosts, points shuffled. begin() + run(quantum) repeated, as

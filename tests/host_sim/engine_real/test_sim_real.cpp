@@ -309,6 +309,18 @@ TEST_CASE("a group of markers that holds the wrong points is labeled again",
     CHECK(r.accuracy >= c.min_accuracy);
     CHECK(r.long_swaps <= c.max_long_swaps);
   }
+  // A group no measured marker outside it constrains: the kneel-to-prone's seed 76 (frames
+  // dropped as the right hand lands) left RULN on RFADP's point, RFADP on RULN's and four
+  // forearm markers unlabeled for 260 frames; the forearm and hand have distances only among
+  // themselves, so the anchored search labeled none of them. It is searched from scratch
+  // (the forearm's cluster of 4 rejects a mirror image): 98.56 % and 3 swaps without that.
+  const engine::SimResult k = simulate(
+                                  "aclouthier+auto-marker-label/data/transfer_learning_data/"
+                                  "KneeltoProne01.c3d",
+                                  engine::FaultProfile{}, 0, 0, 0, /*seed=*/76)
+                                  .result;
+  CHECK(k.accuracy >= 0.9995);
+  CHECK(k.long_swaps == 0);
   // A pair between the group and a marker outside it counts once: counted from both ends,
   // L.Heel's one distance broken for 12 frames at the heel strike (the walk's seed 32) read
   // as two, and its point went to the hidden L.Midfoot.Sup (99.38 %, one swap > 10 frames).

@@ -317,7 +317,12 @@ class Engine {
   void repair_mirrors() noexcept;
   void reidentify_region() noexcept;
   /// candidate: the candidate track that started the search (kMaxPoints: broken distances).
-  void relabel_region(const std::uint8_t* open, std::size_t candidate) noexcept;
+  /// fresh: the search seeds the group's components that no anchor reaches (chiral_part).
+  void relabel_region(const std::uint8_t* open, std::size_t candidate, bool fresh = false) noexcept;
+  /// part: the components of `open` (through constraints among open markers) that no measured
+  /// marker outside it constrains and that hold a whole rigid cluster of kMinChiralMembers or
+  /// more; false when there are none.
+  bool chiral_part(const std::uint8_t* open, std::uint8_t* part) const noexcept;
   /// Broken distances (|e| > 1) and sum of e^2 over the measured pairs with a marker of
   /// `region`, each pair once, for the labeling point_of[m] (-1 = unlabeled).
   void region_fit(const std::uint8_t* region, const std::int16_t* point_of, int* pairs, int* broken,

@@ -54,8 +54,9 @@ class ScratchIdentifier {
   /// anchored[m] != 0: marker m's position is anchor_mm[m] and it is not relabeled. points:
   /// the free points. allow_fresh: markers without a known neighbour may take any point
   /// (scratch); otherwise they stay unlabeled. point_of_marker[m] receives the point index or -1.
-  /// open (only without allow_fresh; nullptr = every marker): the markers searched; a marker
-  /// neither anchored nor open is left out (unlabeled, constrains nothing).
+  /// open (nullptr = every marker): the markers searched; a marker neither anchored nor open
+  /// is left out (unlabeled, constrains nothing). With allow_fresh the open markers form the
+  /// components, and one without a known neighbour is seeded.
   ScratchResult identify(const Vec3f* anchor_mm, const std::uint8_t* anchored, const Vec3f* points,
                          std::size_t npoints, bool allow_fresh, std::uint32_t budget,
                          std::int16_t* point_of_marker,
