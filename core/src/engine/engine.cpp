@@ -130,6 +130,12 @@ constexpr float kNoStdLimit = 1.0e30F;  // measured_constraints: every constrain
 constexpr float kRecentMaxAgeS = 1.0F;
 constexpr float kRecentDriftMmPerS = 100.0F;
 constexpr float kRecentMaxR2Factor = 2.0F;
+// ... nor for one that misses a tight distance by more than this many tolerances (the mean
+// needs two tight ones measured). Session 12: the walk's seed 32, the hidden L.Midfoot.Sup
+// kept a reflection 114 mm off (L.Heel e = 2.4, 4 of 6 distances broken) for 10 frames,
+// output leakage 0.162 -> 0.000 %; the serve's seeds 1-96 3 better by up to 0.01 points, none
+// worse; kneel and sprint unchanged (3 gave the same on the serve but left the walk's case).
+constexpr float kRecentMaxTightE = 2.0F;
 // Hand-over from a provisional marker followed since its re-acquisition (see
 // hand_to_hidden_neighbour): the neighbour's mean residual must be this many times lower
 // (the serve over fault seeds 1-16: 99.681 % with 4 or 2, 99.676 % with 1 and two distances).
@@ -1194,13 +1200,21 @@ void Engine::check_consistency() noexcept {
       // prediction's error: not one reached through its source id alone, which a
       // capture-system swap hands over, nor through a young track's reach), and not for one
       // that fits the tight constraints far worse than the limit (a reflection a centimetre
-      // or two off that follows the hidden marker).
+      // or two off that follows the hidden marker) or misses one of them by far.
       const float noise = model_.noise_mm;
       const float gate =
           std::clamp(config_.gate_sigma * std::sqrt(noise * noise + t.pred_err_mm * t.pred_err_mm),
                      config_.gate_min_mm, config_.gate_max_mm);
+      float tight_e = 0.0F;
+      for (const Neighbor& nb : adj_[m]) {
+        const int q = tracks_[nb.other].point;
+        if (q >= 0 && nb.tol_mm <= kTightTolMm) {
+          const float d = (pts_[static_cast<std::size_t>(q)] - pts_[p]).norm();
+          tight_e = std::max(tight_e, std::fabs(d - nb.mean_mm) / nb.tol_mm);
+        }
+      }
       if ((pts_[p] - t.pred_mm).squaredNorm() <= gate * gate &&
-          r2 <= kRecentMaxR2Factor * config_.provisional_max_r2) {
+          r2 <= kRecentMaxR2Factor * config_.provisional_max_r2 && tight_e <= kRecentMaxTightE) {
         int rchecked = 0;
         float rr2 = 0.0F;
         const float rbad = constraint_score(m, pts_[p], &rchecked, &rr2, true);

@@ -331,6 +331,10 @@ TEST_CASE("a group of markers that holds the wrong points is labeled again",
                                   .result;
   CHECK(w.accuracy >= 0.999);
   CHECK(w.long_swaps == 0);
+  // Frames 86-95 of the same seed: the hidden L.Midfoot.Sup took a reflection 114 mm off
+  // (L.Heel's tight distance missed by 2.4 tolerances) and the recent-distance test kept it
+  // (0.162 % of the output; kRecentMaxTightE).
+  CHECK(w.ghost_leakage_output < 0.001);
 }
 
 TEST_CASE("a marker followed frame by frame keeps its point through a stretch",
