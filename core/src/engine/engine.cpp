@@ -94,6 +94,18 @@ constexpr float kAmbiguousFarGates = 3.0F;
 constexpr float kMatePredMaxAgeS = 0.75F;
 constexpr float kMatePredGates = 2.0F;
 constexpr float kMatePredFloorMm = 50.0F;
+// ... and for a marker with a prediction of its own (session 12), only mates hidden at most
+// kMateRecentS, with a floor of kMateRecentFloorMm on their gate. The serve's seeds 1-96: 4
+// better (seed 29 98.97 -> 99.44 %, RWRB's point 860-920 mm off RFIN's distance to RFIN's
+// prediction, RFIN hidden 1-3 frames; seed 7, the hidden LTOE on a reflection 480 mm off on its
+// one loose distance, LHEE hidden for that frame only, 99.75 -> 99.80 %), none worse; seeds
+// 97-128 unchanged; kneel and walk unchanged, the sprint's seed 56 -0.01 points (at 250 Hz
+// the 80 ms are 20 frames; counted in frames, 4, it was unchanged). A 70 mm floor: 9 better,
+// 2 worse;
+// 50 mm: seed 6 99.89 -> 99.10 % (LHEE's point turned down by a foot mate's 4-frame
+// prediction at 50 Hz).
+constexpr float kMateRecentS = 0.08F;
+constexpr float kMateRecentFloorMm = 100.0F;
 // A chirality sees the mirror image (or the right one) beyond this share of its learned
 // minimum magnitude: noise and skin motion of a few millimetres stay inside.
 constexpr float kChiralityMargin = 0.5F;
@@ -2212,8 +2224,8 @@ void Engine::push_late(std::size_t m, std::size_t candidate, int frames_back) no
   (void)corrections_.push_back(lc);
 }
 
-bool Engine::far_from_hidden_mates(std::size_t m, const Vec3f& cp,
-                                   const std::int16_t* pom) const noexcept {
+bool Engine::far_from_hidden_mates(std::size_t m, const Vec3f& cp, const std::int16_t* pom,
+                                   bool predicted) const noexcept {
   // A lost marker (no prediction of its own) placed by the structure: its tight neighbours
   // that are hidden but still predicted (hidden at most kMatePredMaxAgeS) say where it can be.
   // The candidate is out when its distance to such a prediction misses the constraint by more
@@ -2221,7 +2233,12 @@ bool Engine::far_from_hidden_mates(std::size_t m, const Vec3f& cp,
   // Case: the serve's seed 4, RASI (lost 118 frames, only T10 measured of its neighbours) took
   // RFRM's point, 367 mm further from LASI's prediction (hidden 34 frames) than the pelvis
   // allows, and the arm's markers shifted along for 60 frames.
-  const auto max_age = static_cast<int>(kMatePredMaxAgeS * config_.rate_hz);
+  // For a marker with a prediction of its own (predicted): only mates hidden at most
+  // kMateRecentS, their gate at least kMateRecentFloorMm (the serve's seed 7: the hidden LTOE
+  // took a reflection 480 mm off on its one loose distance, LHEE hidden for that frame).
+  const auto max_age =
+      static_cast<int>((predicted ? kMateRecentS : kMatePredMaxAgeS) * config_.rate_hz);
+  const float floor_mm = predicted ? kMateRecentFloorMm : kMatePredFloorMm;
   for (const Neighbor& nb : adj_[m]) {
     const Track& o = tracks_[nb.other];
     if (o.point >= 0 || pom[nb.other] >= 0 || o.src == PredictionSource::kNone ||
@@ -2229,7 +2246,7 @@ bool Engine::far_from_hidden_mates(std::size_t m, const Vec3f& cp,
       continue;
     }
     const float miss = std::fabs((cp - o.pred_mm).norm() - nb.mean_mm);
-    if (miss > nb.tol_mm + kMatePredGates * std::max(o.gate_mm, kMatePredFloorMm)) {
+    if (miss > nb.tol_mm + kMatePredGates * std::max(o.gate_mm, floor_mm)) {
       return true;
     }
   }
@@ -2373,8 +2390,8 @@ void Engine::identify_candidates() noexcept {
             (cp - t.pred_mm).norm() > kCandidatePredGates * t.gate_mm) {
           continue;  // fits the distances but not where the marker can be: a ghost near a mate
         }
-        if (t.src == PredictionSource::kNone && far_from_hidden_mates(m, cp, pom.data())) {
-          continue;  // a lost marker on a point its hidden mates cannot be beside
+        if (far_from_hidden_mates(m, cp, pom.data(), t.src != PredictionSource::kNone)) {
+          continue;  // a point its hidden mates cannot be beside
         }
         if (ambiguous_take(m, k, cp, pom.data())) {
           continue;  // another hidden marker fits as well (the serve's RASI on LASI's point)

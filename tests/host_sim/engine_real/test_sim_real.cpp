@@ -268,6 +268,15 @@ TEST_CASE("a hidden marker does not take a point another fits as well or its mat
     CHECK(r.accuracy >= (seed == 11U ? 0.9975 : 0.9965));
     CHECK(r.long_swaps == 0);
   }
+  // Seed 29: the hidden RWRB, with a prediction of its own, took a point whose distance to
+  // the prediction of RFIN (hidden 1-3 frames) missed the hand's by 860-920 mm
+  // (far_from_hidden_mates for predicted markers: 98.97 % and 5 swaps without it).
+  const engine::SimResult r29 =
+      simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
+               engine::FaultProfile{}, 0, 0, 0, /*seed=*/29)
+          .result;
+  CHECK(r29.accuracy >= 0.994);
+  CHECK(r29.long_swaps <= 3);
 }
 
 TEST_CASE("a candidate goes to the hidden marker that fits far more of its distances",

@@ -361,8 +361,9 @@ class Engine {
   /// Whether marker m was measured while candidate k already had its points: then the
   /// candidate is another point (a ghost beside it), not m reappearing.
   [[nodiscard]] bool coexisted(std::size_t m, std::size_t k) const noexcept;
-  [[nodiscard]] bool far_from_hidden_mates(std::size_t m, const Vec3f& cp,
-                                           const std::int16_t* pom) const noexcept;
+  /// predicted: m has a prediction of its own (only mates hidden very briefly count).
+  [[nodiscard]] bool far_from_hidden_mates(std::size_t m, const Vec3f& cp, const std::int16_t* pom,
+                                           bool predicted = false) const noexcept;
   /// The search gave candidate k (at cp) to m: a hidden marker the search left out that fits
   /// it with far more measured distances, none broken, is the owner instead; else m.
   [[nodiscard]] std::size_t better_evidence_owner(std::size_t m, std::size_t k, const Vec3f& cp,
