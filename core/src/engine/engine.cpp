@@ -166,6 +166,13 @@ constexpr float kFreePointMargin = 4.0F;
 // leak 0.003 points more).
 constexpr int kFreePointMinChecked = 3;
 constexpr float kFreePointNoBreakMargin = 3.0F;
+// ... and for a provisional marker whose point breaks a distance, the free point may lie this
+// far from the prediction whatever the gate (a reflection follows a marker at up to 60 mm in
+// the default fault profile). Session 12, seeds 1-128: the walk's seed 110 98.92 -> 99.98 %
+// (R.Wrist.Med on a reflection 39 mm beside it for 30 frames), the serve 5 seeds better by
+// up to 0.09 points, none worse; kneel and sprint unchanged. For every provisional marker
+// (broken distance or not): the serve 7 better, 5 worse.
+constexpr float kFreePointReachFloorMm = 80.0F;
 // check_consistency: a provisional marker whose point breaks a loose distance by more than this
 // many tolerances, to a neighbour that vouches for its own point, drops it (breaks_grossly).
 // The serve over fault seeds 1-16: seed 7's output leakage 0.117 -> 0.092 %, nothing else
@@ -995,7 +1002,7 @@ void Engine::hand_to_hidden_neighbour() noexcept {
   }
 }
 
-bool Engine::take_fitting_free_point(std::size_t m, float margin) noexcept {
+bool Engine::take_fitting_free_point(std::size_t m, float margin, float reach_floor_mm) noexcept {
   // A marker followed from the previous frame may take a reflection that follows it, when the
   // reflection lies nearer its prediction than its own point (the serve's seed 5: RPSI's
   // point 14.7 mm from the prediction, just outside its 14.6 mm gate, a reflection 18 mm
@@ -1009,12 +1016,16 @@ bool Engine::take_fitting_free_point(std::size_t m, float margin) noexcept {
   // not: a reflection that follows a marker re-acquired on it can break none of its loose
   // distances (the serve's seed 7: RUPA, hidden 2 frames, took a reflection 38 mm beside its
   // own point, which came back the next frame; misfit 0.76 against 0.17 over its three
-  // distances to RSHO, RELB and RBAK, tolerances 36-63 mm; followed for 15 frames).
+  // distances to RSHO, RELB and RBAK, tolerances 36-63 mm; followed for 15 frames). The
+  // reach is at least reach_floor_mm: a provisional marker re-acquired on a reflection that
+  // follows it is followed within a tight gate, and its own point comes back at the
+  // reflection's offset (the walk's seed 110: R.Wrist.Med, 39 mm, gate 8.8 mm).
   const std::size_t n = model_.marker_count;
   Track& t = tracks_[m];
   const auto p = static_cast<std::size_t>(t.point);
   const float rm = pair_misfit(m, pts_[p], n);
-  const float reach2 = kFreePointGates * kFreePointGates * t.gate_mm * t.gate_mm;
+  const float reach = std::max(kFreePointGates * t.gate_mm, reach_floor_mm);
+  const float reach2 = reach * reach;
   int best = -1;
   float best_r = 0.0F;
   for (std::size_t q = 0; q < npts_; ++q) {
@@ -1172,7 +1183,8 @@ void Engine::check_consistency() noexcept {
     // breaks none of at least three (take_fitting_free_point).
     const bool breaks = bad >= 1.0F && checked >= 2;
     if ((breaks || (provisional && checked >= kFreePointMinChecked)) && t.since_meas == advance_ &&
-        take_fitting_free_point(m, breaks ? kFreePointMargin : kFreePointNoBreakMargin)) {
+        take_fitting_free_point(m, breaks ? kFreePointMargin : kFreePointNoBreakMargin,
+                                breaks && provisional ? kFreePointReachFloorMm : 0.0F)) {
       p = static_cast<std::size_t>(t.point);
       bad = constraint_score(m, pts_[p], &checked, &r2);
     }

@@ -213,6 +213,15 @@ TEST_CASE("tennis serve: a marker that took a reflection beside it takes its own
     const engine::SimResult r = simulate(serve, engine::FaultProfile{}, 0, 0, 0, 2).result;
     CHECK(r.accuracy >= 0.9985);
   }
+  // The walk's seed 110: R.Wrist.Med, re-acquired on a reflection, was followed within an
+  // 8.8 mm gate; its own point came back 39 mm away, out of a reach of 2 gates, and stayed
+  // unlabeled for 30 frames (98.92 %; kFreePointReachFloorMm).
+  const engine::SimResult w = simulate(
+                                  "opensim-org+opensim-models/Pipelines/Gait10dof18musc/"
+                                  "ExperimentalData/subject01_walk.trc",
+                                  engine::FaultProfile{}, 0, 0, 0, /*seed=*/110)
+                                  .result;
+  CHECK(w.accuracy >= 0.999);
 }
 
 TEST_CASE("a point a hidden marker took that fits a lost neighbour goes to the neighbour",

@@ -348,7 +348,7 @@ class Engine {
   /// distances measured) takes a free point near its prediction that breaks none (a
   /// reflection that followed it took its place), with `margin` times less misfit; true when
   /// it did.
-  bool take_fitting_free_point(std::size_t m, float margin) noexcept;
+  bool take_fitting_free_point(std::size_t m, float margin, float reach_floor_mm = 0.0F) noexcept;
   void handle_leftovers() noexcept;
   void identify_candidates() noexcept;
   void note_continued_candidate(std::size_t k) noexcept;
