@@ -101,8 +101,7 @@ constexpr float kMatePredFloorMm = 50.0F;
 // one loose distance, LHEE hidden for that frame only, 99.75 -> 99.80 %), none worse; seeds
 // 97-128 unchanged; kneel and walk unchanged, the sprint's seed 56 -0.01 points (at 250 Hz
 // the 80 ms are 20 frames; counted in frames, 4, it was unchanged). A 70 mm floor: 9 better,
-// 2 worse;
-// 50 mm: seed 6 99.89 -> 99.10 % (LHEE's point turned down by a foot mate's 4-frame
+// 2 worse; 50 mm: seed 6 99.89 -> 99.10 % (LHEE's point turned down by a foot mate's 4-frame
 // prediction at 50 Hz).
 constexpr float kMateRecentS = 0.08F;
 constexpr float kMateRecentFloorMm = 100.0F;
@@ -2312,12 +2311,12 @@ std::size_t Engine::better_evidence_owner(std::size_t m, std::size_t k, const Ve
   // marker with one measured distance beats one with seven that each fit a little less. A
   // hidden marker the search left out (not seen beside the candidate, the point within its
   // candidate reach, or for a lost one not far from its hidden mates) that fits the point
-  // with kEvidenceFactor times m's measured distances and kEvidenceMargin more, none broken
-  // (and no more than m's), is the owner; the one with the most distances wins. Case: the
+  // with kEvidenceFactor times m's measured distances and kEvidenceMargin more, none broken,
+  // is the owner; the one with the most distances wins. Case: the
   // serve's seed 42, the hidden RUPA took the lost RBAK's point on its one distance to RSHO
   // (e = -0.82) while RBAK's seven fitted, and held it for 190 frames (98.85 -> 99.75 %).
   int checked = 0;
-  const float bad = constraint_score(m, cp, &checked);
+  (void)constraint_score(m, cp, &checked);
   std::size_t owner = m;
   int most = std::max(kEvidenceFactor * checked, checked + kEvidenceMargin) - 1;
   for (std::size_t o = 0; o < model_.marker_count; ++o) {
@@ -2333,7 +2332,7 @@ std::size_t Engine::better_evidence_owner(std::size_t m, std::size_t k, const Ve
     }
     int oc = 0;
     const float ob = constraint_score(o, cp, &oc);
-    if (oc > most && ob <= 0.0F && ob <= bad) {
+    if (oc > most && ob <= 0.0F) {
       most = oc;
       owner = o;
     }
