@@ -972,6 +972,48 @@ TEST_CASE("a lost marker does not take a point its hidden mate cannot be beside"
   CHECK(on_ghost == 0);
 }
 
+TEST_CASE("a hidden marker does not take a point its briefly hidden mate cannot be beside",
+          "[engine][identify][ghost]") {
+  // A (0) is always seen; M (1) is 200 mm from A (loose, std 10 mm) and 50 mm from N (2,
+  // tight, 250 mm from A, out of M's range); N has no distance to A. M is hidden from frame 20
+  // and keeps a prediction; N is hidden from frame 58. From frame 60 a reflection sits 200 mm
+  // from A, at right angles to M: it fits M's one measured distance and lies inside M's
+  // candidate reach, but 270 mm further from N's prediction (2 frames old) than N's tight
+  // distance allows. Without the mate test for predicted markers M takes it.
+  const auto scene = [](int f) {
+    const Vec3f a(400.0F + 0.2F * static_cast<float>(f), 300.0F, 800.0F);
+    return std::vector<Vec3f>{a, a + Vec3f(200.0F, 0.0F, 0.0F), a + Vec3f(250.0F, 0.0F, 0.0F)};
+  };
+  const core::engine::MarkerModel model =
+      pairs_model({"A", "M", "N"}, scene(0), {{0, 1, 10.0F}, {1, 2, 0.5F}}, 300.0F);
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(3);
+  fb.ids.assign(3, 0);
+  int on_ghost = 0;
+  for (int f = 0; f < 72; ++f) {
+    fb.hidden[1] = f >= 20;
+    fb.hidden[2] = f >= 58;
+    fb.ghosts.clear();
+    if (f >= 60) {
+      fb.ghosts.push_back(scene(f)[0] + Vec3f(0.0F, 200.0F, 0.0F));
+    }
+    r.step(fb, scene(f));
+    INFO("frame " << f);
+    if (f < 20) {
+      REQUIRE(r.correct(1));
+      REQUIRE(r.correct(2));
+    }
+    REQUIRE(r.correct(0));
+    if (f >= 60) {
+      REQUIRE(r.engine->prediction_source(1) != core::engine::PredictionSource::kNone);
+    }
+    const int p = r.engine->assigned_point(1);
+    on_ghost += (p >= 0 && r.truth[static_cast<std::size_t>(p)] < 0) ? 1 : 0;
+  }
+  CHECK(on_ghost == 0);
+}
+
 TEST_CASE("a hidden marker's take that a lost mate of its neighbours fits better goes to that one",
           "[engine][identify][association]") {
   // A shank and foot: anchors A (ankle), H (heel) and K (knee) always seen; T (tibia) with
