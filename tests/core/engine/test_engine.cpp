@@ -1508,6 +1508,59 @@ TEST_CASE("a marker re-acquired on a reflection beside it takes its own point wh
   CHECK(r.correct(3));
 }
 
+TEST_CASE("a marker followed on a reflection takes its own point back beyond two gates",
+          "[engine][consistency][ghosts]") {
+  // M has loose distances (std 12 mm, tolerance 37.5 mm) to three anchors 200 mm away and a
+  // tight one (std 1 mm, tolerance 4.8 mm) to a fourth. M is hidden from frame 40; at frame
+  // 79 a reflection appears 44 mm beside it: M takes it, breaking only the tight distance
+  // (1 of 4, e ~ 4), and follows it for 6 frames, its gate shrinking. From frame 86 on M's
+  // own point is back, 44 mm from the prediction (beyond two gates), and fits every
+  // distance: without the reach floor of the trade (kFreePointReachFloorMm) M stays on the
+  // reflection and its own point is left to a candidate track.
+  const Vec3f o(0.0F, 0.0F, 1000.0F);
+  const std::vector<Vec3f> pos = {o + Vec3f(-200.0F, 0.0F, 0.0F), o + Vec3f(0.0F, -200.0F, 0.0F),
+                                  o + Vec3f(0.0F, 0.0F, -200.0F), o + Vec3f(200.0F, 0.0F, 0.0F), o};
+  const core::engine::MarkerModel model = pairs_model({"A0", "A1", "A2", "A3", "M"}, pos,
+                                                      {{0, 1, 0.5F},
+                                                       {0, 2, 0.5F},
+                                                       {1, 2, 0.5F},
+                                                       {0, 3, 0.5F},
+                                                       {1, 3, 0.5F},
+                                                       {2, 3, 0.5F},
+                                                       {0, 4, 12.0F},
+                                                       {1, 4, 12.0F},
+                                                       {2, 4, 12.0F},
+                                                       {3, 4, 1.0F}},
+                                                      500.0F);
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(5);
+  fb.ids.assign(5, 0);
+  const Vec3f reflection = o + Vec3f(-20.0F, 25.0F, -30.0F);
+  int on_reflection = 0;
+  constexpr int kBack = 80;
+  for (int f = 0; f < kBack + 26; ++f) {
+    fb.hidden[4] = f >= 40 && f < kBack + 6;
+    fb.ghosts.clear();
+    if (f >= kBack - 1) {
+      fb.ghosts.push_back(reflection);
+    }
+    r.step(fb, pos);
+    INFO("frame " << f);
+    if (f < 40) {
+      REQUIRE(r.correct(4));
+    }
+    const int p = r.engine->assigned_point(4);
+    if (f == kBack - 1) {
+      REQUIRE(p >= 0);
+      REQUIRE(r.truth[static_cast<std::size_t>(p)] < 0);  // the reflection, as in the case
+    }
+    on_reflection += (f > kBack + 7 && p >= 0 && r.truth[static_cast<std::size_t>(p)] < 0) ? 1 : 0;
+  }
+  CHECK(on_reflection == 0);
+  CHECK(r.correct(4));
+}
+
 TEST_CASE("a marker on a reflection drops it when a neighbour seen again breaks it grossly",
           "[engine][consistency][ghosts]") {
   // Anchors A0-A2 (tight to each other), M with loose distances (std 8 mm, tolerance 25.5 mm)
