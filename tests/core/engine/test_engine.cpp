@@ -926,32 +926,36 @@ TEST_CASE("a point that two hidden markers fit alike is not given to the nearer 
   CHECK(r_right >= 8);
 }
 
-TEST_CASE("a lost marker does not take a point its hidden mate cannot be beside",
-          "[engine][identify][ghost]") {
-  // A (0) is always seen; M (1) is 200 mm from A (loose, std 10 mm) and 30 mm from N (2,
-  // tight). M is hidden from frame 20 and lost from frame 41 (predictions for 20 frames); N
-  // is hidden from frame 55 and predicted up to frame 75. From frame 60 a reflection sits 200 mm
-  // from A on the other side: it fits M's one measured distance, but lies 370 mm further from N's
-  // prediction than M can be. Without far_from_hidden_mates the lost M takes it.
-  const auto scene = [](int f) {
+namespace {
+
+// A (0) is always seen, drifting 0.2 mm per frame; M (1) is 200 mm from A and N (2) sits at
+// n_offset from A. M is hidden from frame 20, N from n_hidden_from; from frame 60 a reflection
+// sits at ghost_offset from A. check(f, r) runs after every step. Returns the frames M held the
+// reflection.
+template <typename Check>
+int frames_on_reflection(const Vec3f& n_offset, std::initializer_list<Pair> pairs,
+                         int max_predict_frames, int n_hidden_from, const Vec3f& ghost_offset,
+                         int frames, const Check& check) {
+  const auto scene = [&](int f) {
     const Vec3f a(400.0F + 0.2F * static_cast<float>(f), 300.0F, 800.0F);
-    return std::vector<Vec3f>{a, a + Vec3f(200.0F, 0.0F, 0.0F), a + Vec3f(200.0F, 30.0F, 0.0F)};
+    return std::vector<Vec3f>{a, a + Vec3f(200.0F, 0.0F, 0.0F), a + n_offset};
   };
-  const core::engine::MarkerModel model =
-      pairs_model({"A", "M", "N"}, scene(0), {{0, 1, 10.0F}, {1, 2, 0.5F}, {0, 2, 10.0F}}, 300.0F);
+  const core::engine::MarkerModel model = pairs_model({"A", "M", "N"}, scene(0), pairs, 300.0F);
   Run r;
   EngineConfig cfg = config200();
-  cfg.max_predict_frames = 20;
+  if (max_predict_frames > 0) {
+    cfg.max_predict_frames = max_predict_frames;
+  }
   REQUIRE(r.engine->configure(model, cfg) == core::Status::kOk);
   FrameBuilder fb(3);
   fb.ids.assign(3, 0);
   int on_ghost = 0;
-  for (int f = 0; f < 75; ++f) {
+  for (int f = 0; f < frames; ++f) {
     fb.hidden[1] = f >= 20;
-    fb.hidden[2] = f >= 55;
+    fb.hidden[2] = f >= n_hidden_from;
     fb.ghosts.clear();
     if (f >= 60) {
-      fb.ghosts.push_back(scene(f)[0] + Vec3f(-200.0F, 0.0F, 0.0F));
+      fb.ghosts.push_back(scene(f)[0] + ghost_offset);
     }
     r.step(fb, scene(f));
     INFO("frame " << f);
@@ -960,57 +964,50 @@ TEST_CASE("a lost marker does not take a point its hidden mate cannot be beside"
       REQUIRE(r.correct(2));
     }
     REQUIRE(r.correct(0));
-    if (f == 45) {
-      REQUIRE(r.engine->prediction_source(1) == core::engine::PredictionSource::kNone);
-    }
-    if (f >= 60) {
-      REQUIRE(r.engine->prediction_source(2) != core::engine::PredictionSource::kNone);
-    }
+    check(f, r);
     const int p = r.engine->assigned_point(1);
     on_ghost += (p >= 0 && r.truth[static_cast<std::size_t>(p)] < 0) ? 1 : 0;
   }
+  return on_ghost;
+}
+
+}  // namespace
+
+TEST_CASE("a lost marker does not take a point its hidden mate cannot be beside",
+          "[engine][identify][ghost]") {
+  // M is 200 mm from A (loose, std 10 mm) and 30 mm from N (tight). M is hidden from frame 20
+  // and lost from frame 41 (predictions for 20 frames); N is hidden from frame 55 and
+  // predicted up to frame 75. From frame 60 a reflection sits 200 mm from A on the other
+  // side: it fits M's one measured distance, but lies 370 mm further from N's prediction than
+  // M can be. Without far_from_hidden_mates the lost M takes it.
+  const int on_ghost = frames_on_reflection(
+      Vec3f(200.0F, 30.0F, 0.0F), {{0, 1, 10.0F}, {1, 2, 0.5F}, {0, 2, 10.0F}}, 20, 55,
+      Vec3f(-200.0F, 0.0F, 0.0F), 75, [](int f, const Run& r) {
+        if (f == 45) {
+          REQUIRE(r.engine->prediction_source(1) == core::engine::PredictionSource::kNone);
+        }
+        if (f >= 60) {
+          REQUIRE(r.engine->prediction_source(2) != core::engine::PredictionSource::kNone);
+        }
+      });
   CHECK(on_ghost == 0);
 }
 
 TEST_CASE("a hidden marker does not take a point its briefly hidden mate cannot be beside",
           "[engine][identify][ghost]") {
-  // A (0) is always seen; M (1) is 200 mm from A (loose, std 10 mm) and 50 mm from N (2,
-  // tight, 250 mm from A, out of M's range); N has no distance to A. M is hidden from frame 20
-  // and keeps a prediction; N is hidden from frame 58. From frame 60 a reflection sits 200 mm
-  // from A, at right angles to M: it fits M's one measured distance and lies inside M's
-  // candidate reach, but 270 mm further from N's prediction (2 frames old) than N's tight
-  // distance allows. Without the mate test for predicted markers M takes it.
-  const auto scene = [](int f) {
-    const Vec3f a(400.0F + 0.2F * static_cast<float>(f), 300.0F, 800.0F);
-    return std::vector<Vec3f>{a, a + Vec3f(200.0F, 0.0F, 0.0F), a + Vec3f(250.0F, 0.0F, 0.0F)};
-  };
-  const core::engine::MarkerModel model =
-      pairs_model({"A", "M", "N"}, scene(0), {{0, 1, 10.0F}, {1, 2, 0.5F}}, 300.0F);
-  Run r;
-  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
-  FrameBuilder fb(3);
-  fb.ids.assign(3, 0);
-  int on_ghost = 0;
-  for (int f = 0; f < 72; ++f) {
-    fb.hidden[1] = f >= 20;
-    fb.hidden[2] = f >= 58;
-    fb.ghosts.clear();
-    if (f >= 60) {
-      fb.ghosts.push_back(scene(f)[0] + Vec3f(0.0F, 200.0F, 0.0F));
-    }
-    r.step(fb, scene(f));
-    INFO("frame " << f);
-    if (f < 20) {
-      REQUIRE(r.correct(1));
-      REQUIRE(r.correct(2));
-    }
-    REQUIRE(r.correct(0));
-    if (f >= 60) {
-      REQUIRE(r.engine->prediction_source(1) != core::engine::PredictionSource::kNone);
-    }
-    const int p = r.engine->assigned_point(1);
-    on_ghost += (p >= 0 && r.truth[static_cast<std::size_t>(p)] < 0) ? 1 : 0;
-  }
+  // M is 200 mm from A (loose, std 10 mm) and 50 mm from N (tight, 250 mm from A, out of M's
+  // range); N has no distance to A. M is hidden from frame 20 and keeps a prediction; N is
+  // hidden from frame 58. From frame 60 a reflection sits 200 mm from A, at right angles to
+  // M: it fits M's one measured distance and lies inside M's candidate reach, but 270 mm
+  // further from N's prediction (2 frames old) than N's tight distance allows. Without the
+  // mate test for predicted markers M takes it.
+  const int on_ghost = frames_on_reflection(
+      Vec3f(250.0F, 0.0F, 0.0F), {{0, 1, 10.0F}, {1, 2, 0.5F}}, 0, 58, Vec3f(0.0F, 200.0F, 0.0F),
+      72, [](int f, const Run& r) {
+        if (f >= 60) {
+          REQUIRE(r.engine->prediction_source(1) != core::engine::PredictionSource::kNone);
+        }
+      });
   CHECK(on_ghost == 0);
 }
 
