@@ -1461,6 +1461,49 @@ TEST_CASE("a marker that took a reflection nearer its prediction takes its own p
   }
 }
 
+namespace {
+
+struct ReflectionRun {
+  int on_reflection = 0;  // frames after the return (and the one after it) on the reflection
+  bool correct_at_end = false;
+};
+
+// Static scene `pos`, anonymous points: marker m is seen in frames 0-39, hidden from frame 40
+// until back_at; a reflection is at `reflection` from frame appears_at on, and m must have
+// taken it in that frame (the case the tests build).
+ReflectionRun follow_reflection(const core::engine::MarkerModel& model,
+                                const std::vector<Vec3f>& pos, std::size_t m,
+                                const Vec3f& reflection, int appears_at, int back_at, int frames) {
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(pos.size());
+  fb.ids.assign(pos.size(), 0);
+  ReflectionRun run;
+  for (int f = 0; f < frames; ++f) {
+    fb.hidden[m] = f >= 40 && f < back_at;
+    fb.ghosts.clear();
+    if (f >= appears_at) {
+      fb.ghosts.push_back(reflection);
+    }
+    r.step(fb, pos);
+    INFO("frame " << f);
+    if (f < 40) {
+      REQUIRE(r.correct(m));
+    }
+    const int p = r.engine->assigned_point(m);
+    if (f == appears_at) {
+      REQUIRE(p >= 0);
+      REQUIRE(r.truth[static_cast<std::size_t>(p)] < 0);  // the reflection, as in the case
+    }
+    run.on_reflection +=
+        (f > back_at + 1 && p >= 0 && r.truth[static_cast<std::size_t>(p)] < 0) ? 1 : 0;
+  }
+  run.correct_at_end = r.correct(m);
+  return run;
+}
+
+}  // namespace
+
 TEST_CASE("a marker re-acquired on a reflection beside it takes its own point when it returns",
           "[engine][consistency][ghosts]") {
   // M has only loose distances (std 12 mm, tolerance 37.5 mm) to three anchors 200 mm away. M
@@ -1476,33 +1519,10 @@ TEST_CASE("a marker re-acquired on a reflection beside it takes its own point wh
       {"A0", "A1", "A2", "M"}, pos,
       {{0, 1, 0.5F}, {0, 2, 0.5F}, {1, 2, 0.5F}, {0, 3, 12.0F}, {1, 3, 12.0F}, {2, 3, 12.0F}},
       500.0F);
-  Run r;
-  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
-  FrameBuilder fb(4);
-  fb.ids.assign(4, 0);
-  const Vec3f reflection = o + Vec3f(30.0F, 30.0F, 30.0F).normalized() * 30.0F;
-  int on_reflection = 0;
-  constexpr int kBack = 60;
-  for (int f = 0; f < kBack + 20; ++f) {
-    fb.hidden[3] = f >= 40 && f < kBack;
-    fb.ghosts.clear();
-    if (f >= kBack - 1) {
-      fb.ghosts.push_back(reflection);
-    }
-    r.step(fb, pos);
-    INFO("frame " << f);
-    if (f < 40) {
-      REQUIRE(r.correct(3));
-    }
-    const int p = r.engine->assigned_point(3);
-    if (f == kBack - 1) {
-      REQUIRE(p >= 0);
-      REQUIRE(r.truth[static_cast<std::size_t>(p)] < 0);  // the reflection, as in the case
-    }
-    on_reflection += (f > kBack + 1 && p >= 0 && r.truth[static_cast<std::size_t>(p)] < 0) ? 1 : 0;
-  }
-  CHECK(on_reflection == 0);
-  CHECK(r.correct(3));
+  const ReflectionRun run = follow_reflection(
+      model, pos, 3, o + Vec3f(30.0F, 30.0F, 30.0F).normalized() * 30.0F, 59, 60, 80);
+  CHECK(run.on_reflection == 0);
+  CHECK(run.correct_at_end);
 }
 
 TEST_CASE("a marker followed on a reflection takes its own point back beyond two gates",
@@ -1529,33 +1549,10 @@ TEST_CASE("a marker followed on a reflection takes its own point back beyond two
                                                        {2, 4, 12.0F},
                                                        {3, 4, 1.0F}},
                                                       500.0F);
-  Run r;
-  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
-  FrameBuilder fb(5);
-  fb.ids.assign(5, 0);
-  const Vec3f reflection = o + Vec3f(-20.0F, 25.0F, -30.0F);
-  int on_reflection = 0;
-  constexpr int kBack = 80;
-  for (int f = 0; f < kBack + 26; ++f) {
-    fb.hidden[4] = f >= 40 && f < kBack + 6;
-    fb.ghosts.clear();
-    if (f >= kBack - 1) {
-      fb.ghosts.push_back(reflection);
-    }
-    r.step(fb, pos);
-    INFO("frame " << f);
-    if (f < 40) {
-      REQUIRE(r.correct(4));
-    }
-    const int p = r.engine->assigned_point(4);
-    if (f == kBack - 1) {
-      REQUIRE(p >= 0);
-      REQUIRE(r.truth[static_cast<std::size_t>(p)] < 0);  // the reflection, as in the case
-    }
-    on_reflection += (f > kBack + 7 && p >= 0 && r.truth[static_cast<std::size_t>(p)] < 0) ? 1 : 0;
-  }
-  CHECK(on_reflection == 0);
-  CHECK(r.correct(4));
+  const ReflectionRun run =
+      follow_reflection(model, pos, 4, o + Vec3f(-20.0F, 25.0F, -30.0F), 79, 86, 106);
+  CHECK(run.on_reflection == 0);
+  CHECK(run.correct_at_end);
 }
 
 TEST_CASE("a marker on a reflection drops it when a neighbour seen again breaks it grossly",
