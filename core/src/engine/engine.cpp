@@ -1054,12 +1054,13 @@ void Engine::assign(std::size_t m, int point, std::uint32_t /*sid*/) noexcept {
 }
 
 float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked, float* mean_r2,
-                               bool recent, float* wide_bad) const noexcept {
+                               bool recent, float* wide_bad, float* max_tight_e) const noexcept {
   // Number of measured neighbours whose distance is outside the tolerance; optionally the
   // mean squared normalised residual ((d - mean) / tol)^2 over them.
   float bad = 0.0F;
   float wbad = 0.0F;
   float r2 = 0.0F;
+  float tight_e = 0.0F;
   int n = 0;
   int tight = 0;
   const Track& t = tracks_[m];
@@ -1108,6 +1109,7 @@ float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked, fl
       // Only constraints tighter than a reflection's offset can tell it from the marker;
       // loose ones also drift together when a joint bends.
       r2 += e * e;
+      tight_e = std::max(tight_e, std::fabs(e));
       ++tight;
     }
     if (std::fabs(e) > 1.0F) {
@@ -1125,6 +1127,9 @@ float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked, fl
   }
   if (mean_r2 != nullptr) {
     *mean_r2 = tight >= 2 ? r2 / static_cast<float>(tight) : 0.0F;
+  }
+  if (max_tight_e != nullptr) {
+    *max_tight_e = tight_e;
   }
   return bad;
 }
@@ -1174,7 +1179,8 @@ void Engine::check_consistency() noexcept {
     };
     int checked = 0;
     float r2 = 0.0F;
-    float bad = constraint_score(m, pts_[p], &checked, &r2);
+    float tight_e = 0.0F;  // the largest |e| over the tight distances
+    float bad = constraint_score(m, pts_[p], &checked, &r2, false, nullptr, &tight_e);
     // Frames in a row its point broke a distance (reidentify_region, next frame).
     t.break_run =
         bad >= 1.0F ? static_cast<std::uint8_t>(std::min(t.break_run + 1, 255)) : std::uint8_t{0};
@@ -1185,7 +1191,7 @@ void Engine::check_consistency() noexcept {
         take_fitting_free_point(m, breaks ? kFreePointMargin : kFreePointNoBreakMargin,
                                 breaks && provisional ? kFreePointReachFloorMm : 0.0F)) {
       p = static_cast<std::size_t>(t.point);
-      bad = constraint_score(m, pts_[p], &checked, &r2);
+      bad = constraint_score(m, pts_[p], &checked, &r2, false, nullptr, &tight_e);
     }
     const bool strict_fail = strict_fails(bad, checked, r2);
     // Only a sight that fits the model by the strict rule may later serve as the reference of
@@ -1228,14 +1234,6 @@ void Engine::check_consistency() noexcept {
       const float gate =
           std::clamp(config_.gate_sigma * std::sqrt(noise * noise + t.pred_err_mm * t.pred_err_mm),
                      config_.gate_min_mm, config_.gate_max_mm);
-      float tight_e = 0.0F;
-      for (const Neighbor& nb : adj_[m]) {
-        const int q = tracks_[nb.other].point;
-        if (q >= 0 && nb.tol_mm <= kTightTolMm) {
-          const float d = (pts_[static_cast<std::size_t>(q)] - pts_[p]).norm();
-          tight_e = std::max(tight_e, std::fabs(d - nb.mean_mm) / nb.tol_mm);
-        }
-      }
       if ((pts_[p] - t.pred_mm).squaredNorm() <= gate * gate &&
           r2 <= kRecentMaxR2Factor * config_.provisional_max_r2 && tight_e <= kRecentMaxTightE) {
         int rchecked = 0;
@@ -2264,6 +2262,16 @@ bool Engine::far_from_hidden_mates(std::size_t m, const Vec3f& cp, const std::in
   return false;
 }
 
+bool Engine::could_be_candidate(std::size_t o, std::size_t k, const Vec3f& cp,
+                                const std::int16_t* pom) const noexcept {
+  const Track& to = tracks_[o];
+  if (to.point >= 0 || pom[o] >= 0 || to.state == TrackState::kUnseen || coexisted(o, k)) {
+    return false;
+  }
+  return to.src == PredictionSource::kNone ||
+         !((cp - to.pred_mm).norm() > kCandidatePredGates * to.gate_mm);
+}
+
 bool Engine::ambiguous_take(std::size_t m, std::size_t k, const Vec3f& cp,
                             const std::int16_t* pom) const noexcept {
   // A take on loose distances only (no tight neighbour measured) is left for a later frame
@@ -2286,16 +2294,11 @@ bool Engine::ambiguous_take(std::size_t m, std::size_t k, const Vec3f& cp,
     dm = kNoPrediction;  // too far off to speak for m
   }
   for (std::size_t o = 0; o < model_.marker_count; ++o) {
+    if (o == m || !could_be_candidate(o, k, cp, pom)) {
+      continue;
+    }
     const Track& to = tracks_[o];
-    if (o == m || to.point >= 0 || pom[o] >= 0 || to.state == TrackState::kUnseen ||
-        coexisted(o, k)) {
-      continue;
-    }
-    const bool predicted = to.src != PredictionSource::kNone;
-    const float d = predicted ? (cp - to.pred_mm).norm() : kNoPrediction;
-    if (predicted && d > kCandidatePredGates * to.gate_mm) {
-      continue;
-    }
+    const float d = to.src != PredictionSource::kNone ? (cp - to.pred_mm).norm() : kNoPrediction;
     int oc = 0;
     const float ob = constraint_score(o, cp, &oc);
     if (oc == checked && ob <= bad && !(dm < kAmbiguousNearer * d)) {
@@ -2320,14 +2323,8 @@ std::size_t Engine::better_evidence_owner(std::size_t m, std::size_t k, const Ve
   std::size_t owner = m;
   int most = std::max(kEvidenceFactor * checked, checked + kEvidenceMargin) - 1;
   for (std::size_t o = 0; o < model_.marker_count; ++o) {
-    const Track& to = tracks_[o];
-    if (o == m || to.point >= 0 || pom[o] >= 0 || to.state == TrackState::kUnseen ||
-        coexisted(o, k)) {
-      continue;
-    }
-    if (to.src != PredictionSource::kNone
-            ? (cp - to.pred_mm).norm() > kCandidatePredGates * to.gate_mm
-            : far_from_hidden_mates(o, cp, pom)) {
+    if (o == m || !could_be_candidate(o, k, cp, pom) ||
+        (tracks_[o].src == PredictionSource::kNone && far_from_hidden_mates(o, cp, pom))) {
       continue;
     }
     int oc = 0;

@@ -334,9 +334,10 @@ class Engine {
   /// recent: a constraint also holds when the distance is within tolerance of the one at the
   /// marker's last sight (nsnap_mm). wide_bad: the broken count when a loose constraint
   /// (tolerance > kTightTolMm) breaks only beyond twice its tolerance.
+  /// max_tight_e: the largest |e| over the tight distances (tolerance <= kTightTolMm).
   float constraint_score(std::size_t m, const Vec3f& pos, int* checked = nullptr,
-                         float* mean_r2 = nullptr, bool recent = false,
-                         float* wide_bad = nullptr) const noexcept;
+                         float* mean_r2 = nullptr, bool recent = false, float* wide_bad = nullptr,
+                         float* max_tight_e = nullptr) const noexcept;
   void check_consistency() noexcept;
   /// Whether point p breaks one of m's loose distances by more than kGrossBreakTol
   /// tolerances, to a neighbour whose own point is trustworthy (checked: m's measured count).
@@ -368,6 +369,11 @@ class Engine {
   /// it with far more measured distances, none broken, is the owner instead; else m.
   [[nodiscard]] std::size_t better_evidence_owner(std::size_t m, std::size_t k, const Vec3f& cp,
                                                   const std::int16_t* pom) const noexcept;
+  /// Whether hidden marker o, not placed by the search (pom), could be candidate k at cp:
+  /// seen before, not seen beside the candidate, and cp within its candidate reach (or it
+  /// has no prediction). Shared by ambiguous_take and better_evidence_owner.
+  [[nodiscard]] bool could_be_candidate(std::size_t o, std::size_t k, const Vec3f& cp,
+                                        const std::int16_t* pom) const noexcept;
   [[nodiscard]] bool ambiguous_take(std::size_t m, std::size_t k, const Vec3f& cp,
                                     const std::int16_t* pom) const noexcept;
   /// Where candidate c's next point is expected (its last point plus its velocity).
