@@ -1751,7 +1751,22 @@ bool Engine::chiral_part(const std::uint8_t* open, std::uint8_t* part) const noe
   return any;
 }
 
-void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate, bool fresh) noexcept {
+void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate) noexcept {
+  if (relabel_group(open, candidate, false)) {
+    return;
+  }
+  // A point the group held was left unlabeled: a part of the group the anchors do not reach
+  // (its markers' distances lead only to each other: a forearm and its hand) gets nothing
+  // from the anchored search. Such a part that holds a whole rigid cluster of
+  // kMinChiralMembers or more (whose layout rejects a mirror image) is searched from scratch,
+  // seeded; the rest stays as it is.
+  std::array<std::uint8_t, kMaxMarkers> part{};
+  if (chiral_part(open, part.data())) {
+    (void)relabel_group(part.data(), candidate, true);
+  }
+}
+
+bool Engine::relabel_group(const std::uint8_t* open, std::size_t candidate, bool fresh) noexcept {
   // The group is labeled again by the structure search, anchored on every other measured
   // marker, over its points and the free ones within 2 x gate_max_mm of it. The new labeling
   // must break no distance, keep every point the group held labeled (points move between the
@@ -1839,20 +1854,11 @@ void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate, boo
     }
     moved = moved || next[m] != now[m];
     if (new_of[static_cast<std::size_t>(now[m])] < 0) {
-      // A part of the group the anchors do not reach (its markers' distances lead only to
-      // each other: a forearm and its hand) gets nothing from the search. Such a part that
-      // holds a whole rigid cluster of kMinChiralMembers or more (whose layout rejects a
-      // mirror image) is searched from scratch, seeded; the rest stays as it is (one level:
-      // a fresh search does not come here again).
-      std::array<std::uint8_t, kMaxMarkers> part{};
-      if (!fresh && chiral_part(open, part.data())) {
-        relabel_region(part.data(), candidate, true);
-      }
-      return;
+      return false;
     }
   }
   if (!moved) {
-    return;  // only new labels: identify_candidates' rules decide those
+    return true;  // only new labels: identify_candidates' rules decide those
   }
   int pairs_now = 0;
   int broken_now = 0;
@@ -1863,7 +1869,7 @@ void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate, boo
   region_fit(open, now.data(), &pairs_now, &broken_now, &r2_now);
   region_fit(open, next.data(), &pairs_next, &broken_next, &r2_next);
   if (broken_next > 0 || pairs_next == 0 || labeled_next < labeled_now) {
-    return;
+    return true;
   }
   const float mean_now = r2_now / static_cast<float>(std::max(pairs_now, 1));
   const float mean_next = r2_next / static_cast<float>(std::max(pairs_next, 1));
@@ -1898,7 +1904,7 @@ void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate, boo
     }
   }
   if (!accept) {
-    return;
+    return true;
   }
   for (std::size_t m = 0; m < n; ++m) {
     if (open[m] != 0 && now[m] >= 0) {
@@ -1945,6 +1951,7 @@ void Engine::relabel_region(const std::uint8_t* open, std::size_t candidate, boo
       a = static_cast<std::size_t>(b);
     }
   }
+  return true;
 }
 
 void Engine::exchange_points(std::size_t a, std::size_t b) noexcept {

@@ -317,8 +317,12 @@ class Engine {
   void repair_mirrors() noexcept;
   void reidentify_region() noexcept;
   /// candidate: the candidate track that started the search (kMaxPoints: broken distances).
-  /// fresh: the search seeds the group's components that no anchor reaches (chiral_part).
-  void relabel_region(const std::uint8_t* open, std::size_t candidate, bool fresh = false) noexcept;
+  /// Labels the group again (relabel_group), and, when that left a point the group held
+  /// unlabeled, its unanchored chiral part from scratch.
+  void relabel_region(const std::uint8_t* open, std::size_t candidate) noexcept;
+  /// One search and the decision; fresh: the search seeds the components no anchor reaches.
+  /// False when the new labeling left a point the group held unlabeled (nothing applied).
+  bool relabel_group(const std::uint8_t* open, std::size_t candidate, bool fresh) noexcept;
   /// part: the components of `open` (through constraints among open markers) that no measured
   /// marker outside it constrains and that hold a whole rigid cluster of kMinChiralMembers or
   /// more; false when there are none.
