@@ -1054,13 +1054,12 @@ void Engine::assign(std::size_t m, int point, std::uint32_t /*sid*/) noexcept {
 }
 
 float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked, float* mean_r2,
-                               bool recent, float* wide_bad, float* max_tight_e) const noexcept {
+                               bool recent, float* wide_bad) const noexcept {
   // Number of measured neighbours whose distance is outside the tolerance; optionally the
   // mean squared normalised residual ((d - mean) / tol)^2 over them.
   float bad = 0.0F;
   float wbad = 0.0F;
   float r2 = 0.0F;
-  float tight_e = 0.0F;
   int n = 0;
   int tight = 0;
   const Track& t = tracks_[m];
@@ -1109,7 +1108,6 @@ float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked, fl
       // Only constraints tighter than a reflection's offset can tell it from the marker;
       // loose ones also drift together when a joint bends.
       r2 += e * e;
-      tight_e = std::max(tight_e, std::fabs(e));
       ++tight;
     }
     if (std::fabs(e) > 1.0F) {
@@ -1127,9 +1125,6 @@ float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked, fl
   }
   if (mean_r2 != nullptr) {
     *mean_r2 = tight >= 2 ? r2 / static_cast<float>(tight) : 0.0F;
-  }
-  if (max_tight_e != nullptr) {
-    *max_tight_e = tight_e;
   }
   return bad;
 }
@@ -1179,8 +1174,7 @@ void Engine::check_consistency() noexcept {
     };
     int checked = 0;
     float r2 = 0.0F;
-    float tight_e = 0.0F;  // the largest |e| over the tight distances
-    float bad = constraint_score(m, pts_[p], &checked, &r2, false, nullptr, &tight_e);
+    float bad = constraint_score(m, pts_[p], &checked, &r2);
     // Frames in a row its point broke a distance (reidentify_region, next frame).
     t.break_run =
         bad >= 1.0F ? static_cast<std::uint8_t>(std::min(t.break_run + 1, 255)) : std::uint8_t{0};
@@ -1191,7 +1185,7 @@ void Engine::check_consistency() noexcept {
         take_fitting_free_point(m, breaks ? kFreePointMargin : kFreePointNoBreakMargin,
                                 breaks && provisional ? kFreePointReachFloorMm : 0.0F)) {
       p = static_cast<std::size_t>(t.point);
-      bad = constraint_score(m, pts_[p], &checked, &r2, false, nullptr, &tight_e);
+      bad = constraint_score(m, pts_[p], &checked, &r2);
     }
     const bool strict_fail = strict_fails(bad, checked, r2);
     // Only a sight that fits the model by the strict rule may later serve as the reference of
@@ -1235,7 +1229,8 @@ void Engine::check_consistency() noexcept {
           std::clamp(config_.gate_sigma * std::sqrt(noise * noise + t.pred_err_mm * t.pred_err_mm),
                      config_.gate_min_mm, config_.gate_max_mm);
       if ((pts_[p] - t.pred_mm).squaredNorm() <= gate * gate &&
-          r2 <= kRecentMaxR2Factor * config_.provisional_max_r2 && tight_e <= kRecentMaxTightE) {
+          r2 <= kRecentMaxR2Factor * config_.provisional_max_r2 &&
+          max_tight_e(m, pts_[p]) <= kRecentMaxTightE) {
         int rchecked = 0;
         float rr2 = 0.0F;
         const float rbad = constraint_score(m, pts_[p], &rchecked, &rr2, true);
@@ -1256,6 +1251,21 @@ void Engine::check_consistency() noexcept {
       t.point = -1;
     }
   }
+}
+
+float Engine::max_tight_e(std::size_t m, const Vec3f& pos) const noexcept {
+  // Asked only for a point the model rejects (check_consistency's second chance): computing
+  // it in every constraint_score call cost 2.6k instructions per frame (64 markers + 16
+  // ghosts).
+  float worst = 0.0F;
+  for (const Neighbor& nb : adj_[m]) {
+    const int q = tracks_[nb.other].point;
+    if (q >= 0 && nb.tol_mm <= kTightTolMm) {
+      const float d = (pts_[static_cast<std::size_t>(q)] - pos).norm();
+      worst = std::max(worst, std::fabs(d - nb.mean_mm) / nb.tol_mm);
+    }
+  }
+  return worst;
 }
 
 bool Engine::breaks_grossly(std::size_t m, std::size_t p, int checked) const noexcept {

@@ -338,10 +338,11 @@ class Engine {
   /// recent: a constraint also holds when the distance is within tolerance of the one at the
   /// marker's last sight (nsnap_mm). wide_bad: the broken count when a loose constraint
   /// (tolerance > kTightTolMm) breaks only beyond twice its tolerance.
-  /// max_tight_e: the largest |e| over the tight distances (tolerance <= kTightTolMm).
   float constraint_score(std::size_t m, const Vec3f& pos, int* checked = nullptr,
-                         float* mean_r2 = nullptr, bool recent = false, float* wide_bad = nullptr,
-                         float* max_tight_e = nullptr) const noexcept;
+                         float* mean_r2 = nullptr, bool recent = false,
+                         float* wide_bad = nullptr) const noexcept;
+  /// The largest |e| of point pos over m's measured tight distances (tolerance <= kTightTolMm).
+  [[nodiscard]] float max_tight_e(std::size_t m, const Vec3f& pos) const noexcept;
   void check_consistency() noexcept;
   /// Whether point p breaks one of m's loose distances by more than kGrossBreakTol
   /// tolerances, to a neighbour whose own point is trustworthy (checked: m's measured count).
