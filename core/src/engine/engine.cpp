@@ -46,9 +46,13 @@ const char* to_string(PredictionSource s) noexcept {
 
 namespace {
 
-constexpr int kMaxAdvance = 50;       // frames bridged after dropped input frames
-constexpr int kLongGapReset = 20;     // the Kalman filter restarts after a longer gap
-constexpr float kInnovAlpha = 0.05F;  // EWMA weight of the innovation mean square
+constexpr int kMaxAdvance = 50;    // frames bridged after dropped input frames
+constexpr int kLongGapReset = 20;  // the Kalman filter restarts after a longer gap
+// EWMA weight of the innovation mean square at 200 Hz (a time constant of ~0.1 s); other
+// rates use the weight with the same time constant (configure). A weight per frame made the
+// 50 Hz serve's gates follow a sudden acceleration four times slower than at 200 Hz: serve
+// fault seeds 1-128, 96 better, 17 worse, mean 99.54 -> 99.64 % (docs/ENGINE.md).
+constexpr float kInnovAlpha200Hz = 0.05F;
 constexpr std::size_t kMaxSwapChecks = 8;
 // Evidence for a pair with fewer than three other measured constraints (repair_swaps (c)),
 // summed CUSUM-style over the frames: each frame adds the misfit gained by the exchange less
@@ -240,6 +244,7 @@ Status Engine::configure(const MarkerModel& model, const EngineConfig& config) n
       return Status::kInvalidArgument;
     }
   }
+  innov_alpha_ = 1.0F - std::pow(1.0F - kInnovAlpha200Hz, 200.0F / config.rate_hz);
   sid_reach_mm_ = config.max_speed_mm_per_s / config.rate_hz + config.gate_min_mm;
   near_max_gap_frames_ = std::max(1, static_cast<int>(std::lround(kNearMaxGapS * config.rate_hz)));
   max_predict_frames_ = config.max_predict_frames > 0
@@ -1208,13 +1213,31 @@ void Engine::check_consistency() noexcept {
     // e = -1.1 to -1.9, was dropped though its point lay 1 mm from the prediction). A tight
     // one (same segment) breaks as before: a toe that slid onto the tibia's point was dropped
     // by its two foot distances at e = -1.3.
+    // Nor does it fail on the distances to neighbours re-acquired only in this frame: those
+    // are judged on their own (the serve's seed 11: the hidden RWRA took a head marker's
+    // point in pass 2, RFIN, 12 mm from its prediction, was dropped with it, and RWRA then
+    // took RFIN's point as a leftover).
     float established_bad = bad;
+    int established_checked = checked;
     if (!provisional && continuing && bad >= 2.0F) {
       (void)constraint_score(m, pts_[p], nullptr, nullptr, false, &established_bad);
+      for (const Neighbor& nb : adj_[m]) {
+        const Track& tn = tracks_[nb.other];
+        if (tn.point < 0 || tn.since_meas <= advance_) {
+          continue;
+        }
+        --established_checked;
+        const float d = (pts_[static_cast<std::size_t>(tn.point)] - pts_[p]).norm();
+        const float e = (d - nb.mean_mm) / nb.tol_mm;
+        if (std::fabs(e) > (nb.tol_mm <= kTightTolMm ? 1.0F : 2.0F)) {
+          established_bad -= 1.0F;
+        }
+      }
     }
-    const bool model_fail = provisional ? provisional_fail
-                                        : established_bad >= 2.0F &&
-                                              2.0F * established_bad > static_cast<float>(checked);
+    const bool model_fail =
+        provisional ? provisional_fail
+                    : established_bad >= 2.0F &&
+                          2.0F * established_bad > static_cast<float>(established_checked);
     bool drop = model_fail;
     if (model_fail) {
       // Second chance: the distances of the marker's last trusted sight (a pose near the end
@@ -2755,7 +2778,7 @@ void Engine::update_tracks() noexcept {
         t.kf.update(z);
         const Vec3f inn = t.kf.last_innovation_mm();
         if (t.gap_before == 0) {
-          t.innov_ms_mm2 += kInnovAlpha * (inn.squaredNorm() / 3.0F - t.innov_ms_mm2);
+          t.innov_ms_mm2 += innov_alpha_ * (inn.squaredNorm() / 3.0F - t.innov_ms_mm2);
         }
         // Keep the average-velocity history consecutive across a short gap.
         for (int k = 1; k <= t.gap_before && t.avp.size() > 0; ++k) {

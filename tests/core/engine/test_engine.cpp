@@ -2446,3 +2446,53 @@ TEST_CASE("configure rejects bad configurations", "[engine]") {
   auto le = std::make_unique<core::engine::LaggedEngine>();
   CHECK(le->configure(model, config200(), 51) == core::Status::kInvalidArgument);
 }
+
+TEST_CASE("the gate follows a sudden acceleration as fast at 50 Hz as at 200 Hz",
+          "[engine][gate]") {
+  // The innovation mean square that widens a measured marker's gate has a time constant in
+  // seconds, not in frames: at 50 Hz a weight of 0.05 per frame followed the serve's racket
+  // hand four times slower than at 200 Hz, and RFIN's point fell outside its 13.4 mm gate
+  // (seed 50). Here a triangle circles (radius 1 m) at 30 mm per frame, then speeds up as
+  // RFIN did in frames 545-558. Only the frame where the acceleration starts may find a
+  // point outside its gate (the innovations of the frames before were all noise); with the
+  // weight per frame, three frames did.
+  Scene s;
+  Body b;
+  b.markers = {0, 1, 2};
+  b.local = {Vec3f(0, 0, 0), Vec3f(100, 0, 0), Vec3f(0, 115, 0)};
+  b.origin = Vec3f(0, 0, 1000);
+  s.bodies.push_back(b);
+  s.marker_count = 3;
+  const core::engine::MarkerModel model = model_of(s, false, true);
+  Run r;
+  EngineConfig cfg;
+  cfg.rate_hz = 50.0F;
+  REQUIRE(r.engine->configure(model, cfg) == core::Status::kOk);
+  FrameBuilder fb(3);
+  fb.ids.assign(3, 0);
+  const std::vector<float> speeds = {30,  30,  35,  42,  54,  71,  94,
+                                     118, 145, 175, 207, 240, 250, 250};  // mm per frame
+  const float radius = 1000.0F;
+  float angle = 0.0F;
+  int outside_frames = 0;
+  for (int f = 0; f < 80; ++f) {
+    const auto k = static_cast<std::size_t>(std::clamp(f - 60, 0, 13));
+    angle += speeds[k] / radius;
+    const Vec3f centre(radius * std::cos(angle), radius * std::sin(angle), 0.0F);
+    std::vector<Vec3f> pos = s.positions(0);
+    for (Vec3f& p : pos) {
+      p += centre;
+    }
+    r.step(fb, pos);
+    INFO("frame " << f);
+    bool outside = false;
+    for (std::size_t m = 0; m < 3; ++m) {
+      REQUIRE(r.correct(m));
+      outside = outside || (pos[m] - r.engine->predicted_mm(m)).norm() > r.engine->gate_mm(m);
+    }
+    if (f >= 10 && outside) {
+      ++outside_frames;
+    }
+  }
+  CHECK(outside_frames <= 1);
+}

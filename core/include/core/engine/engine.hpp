@@ -415,6 +415,7 @@ class Engine {
   float far_ghost_mm_ = 1000.0F;
   float sid_reach_mm_ = 100.0F;  // per frame since the last measurement
   int max_predict_frames_ = 400;
+  float innov_alpha_ = 0.05F;    // EWMA weight of the innovation mean square at this rate
   int near_max_gap_frames_ = 1;  // kNearMaxGapS in frames (near-prediction and just-lost rules)
   std::array<FixedVector<Neighbor, kMaxNeighbors>, kMaxMarkers> adj_{};
   std::array<std::int8_t, kMaxMarkers> cluster_of_{};
