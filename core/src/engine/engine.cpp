@@ -114,6 +114,11 @@ constexpr float kMateRecentFloorMm = 100.0F;
 constexpr float kChiralityMargin = 0.5F;
 // Constraint tolerance below which a constraint counts for the mean-residual test (mm).
 constexpr float kTightTolMm = 20.0F;
+// A distance broken by the established-marker rule of check_consistency: a tight one beyond
+// its tolerance, a loose one (across a joint) beyond twice (e in tolerances).
+bool breaks_wide(float e, float tol_mm) noexcept {
+  return std::fabs(e) > (tol_mm <= kTightTolMm ? 1.0F : 2.0F);
+}
 // Growth of a neighbour fit's expected error with the time the marker has been hidden (mm/s),
 // for a fit whose neighbours move against the marker by kNeighbourDriftRefStdMm or more (the
 // weighted RMS of their distance stds); tighter neighbours drift less, down to a quarter.
@@ -1118,7 +1123,7 @@ float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked, fl
     if (std::fabs(e) > 1.0F) {
       bad += 1.0F;
     }
-    if (wide_bad != nullptr && std::fabs(e) > (nb.tol_mm <= kTightTolMm ? 1.0F : 2.0F)) {
+    if (wide_bad != nullptr && breaks_wide(e, nb.tol_mm)) {
       wbad += 1.0F;
     }
   }
@@ -1228,8 +1233,7 @@ void Engine::check_consistency() noexcept {
         }
         --established_checked;
         const float d = (pts_[static_cast<std::size_t>(tn.point)] - pts_[p]).norm();
-        const float e = (d - nb.mean_mm) / nb.tol_mm;
-        if (std::fabs(e) > (nb.tol_mm <= kTightTolMm ? 1.0F : 2.0F)) {
+        if (breaks_wide((d - nb.mean_mm) / nb.tol_mm, nb.tol_mm)) {
           established_bad -= 1.0F;
         }
       }
