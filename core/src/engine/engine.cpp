@@ -195,6 +195,8 @@ constexpr float kGrossBreakTol = 3.0F;
 constexpr float kNearMaxGapS = 0.1F;
 constexpr int kNearMinChecked = 3;
 constexpr float kNearMaxR2 = 1.0F;
+// The same rule for a never-seen marker (no prediction): one distance more.
+constexpr int kUnseenMinChecked = kNearMinChecked + 1;
 // reidentify_region: frames a marker's point must break a distance before its group is
 // labeled again (in an earlier form of the rule, 3 and 5 gave the same on the serve's fault
 // seeds 1-16 and 17-40, 7 and 10 fewer repairs on 17-40), broken distances the old labeling
@@ -2495,14 +2497,44 @@ void Engine::identify_candidates() noexcept {
       if (!alone) {
         continue;
       }
-      int checked = 0;
-      float r2 = 0.0F;
-      const float bad = constraint_score(m, cpos[ci], &checked, &r2);
       const auto cpt = static_cast<std::size_t>(cands_[static_cast<std::size_t>(cidx[ci])].point);
-      if (checked >= kNearMinChecked && bad <= 1.0F && r2 <= kNearMaxR2 &&
-          !breaks_grossly(m, cpt, checked)) {
+      if (fits_but_one(m, cpos[ci], cpt, kNearMinChecked)) {
         taken[ci] = 1;
         take(m, ci);
+      }
+    }
+    // A candidate the search left that fits one never-seen marker's constraints but one, and
+    // that marker no other candidate. The search needs every distance, and the sprint's first
+    // frames (the recording's edge) stretch one past the model's range: LTHLP's to LTHLD in
+    // frame 0 (e = -1.5), RTIAP's to RTIAD in frame 1 (e = 1.1); both were unlabeled until
+    // frame 3. Without a prediction to bound where the marker can be, one more distance is
+    // needed than near a prediction (kUnseenMinChecked).
+    std::array<std::int16_t, kMaxPoints> unseen_m{};
+    std::array<std::uint8_t, kMaxMarkers> fitted{};
+    for (std::size_t ci = 0; ci < nc; ++ci) {
+      unseen_m[ci] = -1;
+      if (taken[ci] != 0) {
+        continue;
+      }
+      int hits = 0;
+      const auto cpt = static_cast<std::size_t>(cands_[static_cast<std::size_t>(cidx[ci])].point);
+      for (std::size_t m = 0; m < n; ++m) {
+        if (tracks_[m].state != TrackState::kUnseen || tracks_[m].point >= 0 ||
+            !fits_but_one(m, cpos[ci], cpt, kUnseenMinChecked)) {
+          continue;
+        }
+        ++hits;
+        unseen_m[ci] = static_cast<std::int16_t>(m);
+        fitted[m] = static_cast<std::uint8_t>(std::min(fitted[m] + 1, 2));
+      }
+      if (hits != 1) {
+        unseen_m[ci] = -1;
+      }
+    }
+    for (std::size_t ci = 0; ci < nc; ++ci) {
+      if (unseen_m[ci] >= 0 && fitted[static_cast<std::size_t>(unseen_m[ci])] == 1) {
+        taken[ci] = 1;
+        take(static_cast<std::size_t>(unseen_m[ci]), ci);
       }
     }
   }
@@ -2569,6 +2601,15 @@ void Engine::identify_candidates() noexcept {
       c.alive = false;
     }
   }
+}
+
+bool Engine::fits_but_one(std::size_t m, const Vec3f& cp, std::size_t cpt,
+                          int min_checked) const noexcept {
+  int checked = 0;
+  float r2 = 0.0F;
+  const float bad = constraint_score(m, cp, &checked, &r2);
+  return checked >= min_checked && bad <= 1.0F && r2 <= kNearMaxR2 &&
+         !breaks_grossly(m, cpt, checked);
 }
 
 void Engine::identify_from_scratch() noexcept {

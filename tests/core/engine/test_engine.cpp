@@ -1657,6 +1657,57 @@ TEST_CASE("a briefly hidden marker that reappears stretched is identified near i
   }
 }
 
+TEST_CASE("a never-seen marker with one distance stretched at start-up is identified at once",
+          "[engine][candidates][scratch]") {
+  // Four anchors at distinct distances from each other (tight) and from a skin marker S
+  // (2 mm spread). The search from scratch labels the anchors in the first frame, but S's
+  // point breaks its distance to A0 (the search needs every constraint) while the other three
+  // fit. S has no prediction; it is the one never-seen marker that the point fits but one of
+  // four, so it is S. A point that breaks two stays unlabeled.
+  core::engine::MarkerModel model;
+  for (const char* n : {"A0", "A1", "A2", "A3", "S"}) {
+    REQUIRE(model.add_marker(n) == core::Status::kOk);
+  }
+  model.noise_mm = 0.3F;
+  model.extent_mm = 300.0F;
+  const Vec3f base(0, 0, 1000);
+  std::vector<Vec3f> pos = {base + Vec3f(50, 0, 0), base + Vec3f(0, 60, 0), base + Vec3f(0, 0, 45),
+                            base + Vec3f(0, 0, -70)};
+  for (MarkerIndex i = 0; i < 4; ++i) {
+    for (MarkerIndex j = i + 1; j < 4; ++j) {
+      REQUIRE(model.add_constraint(i, j, (pos[i] - pos[j]).norm(), 0.5F) == core::Status::kOk);
+    }
+    REQUIRE(model.add_constraint(i, 4, (pos[i] - base).norm(), 2.0F) == core::Status::kOk);
+  }
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(5);
+  fb.ids.assign(5, 0);
+  SECTION("the marker itself, one constraint stretched: labeled from the first frame") {
+    pos.push_back(base + Vec3f(-12, 0, 0));  // d(A0) +12 mm: e ~ 1.6; the others +1.0..1.6 mm
+    for (int k = 0; k < 5; ++k) {
+      r.step(fb, pos);
+      INFO("frame " << k);
+      for (std::size_t m = 0; m < 5; ++m) {
+        INFO("marker " << m);
+        CHECK(r.correct(m));
+      }
+    }
+  }
+  SECTION("a point that breaks two constraints stays unlabeled") {
+    pos.push_back(base + Vec3f(-9, -9, 0));  // d(A0), d(A1) ~ +9 mm: e ~ 1.2 each
+    for (int k = 0; k < 5; ++k) {
+      r.step(fb, pos);
+      INFO("frame " << k);
+      CHECK(r.engine->assigned_point(4) < 0);
+      for (std::size_t m = 0; m < 4; ++m) {
+        INFO("marker " << m);
+        CHECK(r.correct(m));
+      }
+    }
+  }
+}
+
 TEST_CASE("a point seen beside a marker is not that marker when the marker hides",
           "[engine][ghosts][candidates]") {
   // A loose skin marker S (8 mm spread to each of four anchors) and a marker U never seen

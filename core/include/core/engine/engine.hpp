@@ -357,6 +357,11 @@ class Engine {
   bool take_fitting_free_point(std::size_t m, float margin, float reach_floor_mm = 0.0F) noexcept;
   void handle_leftovers() noexcept;
   void identify_candidates() noexcept;
+  /// Whether point cpt (at cp) fits m's constraints but one: at least min_checked measured,
+  /// at most one broken, the tight ones' mean squared residual at most kNearMaxR2, no loose
+  /// one broken grossly. The candidate rules for markers the structured search left out.
+  [[nodiscard]] bool fits_but_one(std::size_t m, const Vec3f& cp, std::size_t cpt,
+                                  int min_checked) const noexcept;
   void note_continued_candidate(std::size_t k) noexcept;
   /// After pass 1: a point a young track reached only by its velocity-unknown reach goes to a
   /// marker measured in the previous frame that lost its point and predicted it nearer.
