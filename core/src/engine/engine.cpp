@@ -70,6 +70,14 @@ constexpr float kSwapEvidenceDrift = 0.05F;
 // over fault seeds 1-8 and 9-16 (docs/ENGINE.md): 2 -> 4 raised the tennis means from 96.0 /
 // 98.8 % to 99.1 / 99.4 % and the others by up to 0.04 points; 6 and no bound were worse.
 constexpr float kCandidatePredGates = 4.0F;
+// Frames measured in a row after which a track's velocity is known (before: the young reach).
+constexpr int kKnownVelocityRun = 3;
+// The gate of a marker measured in the previous frame that lost its point in pass 1, in
+// pass 2 and the candidate rules (best_prediction): this many times its gate, at most
+// gate_max_mm. Measured on seeds 1-128 with 1.5, 2, 3, 4, 6 and gate_max_mm: 4 and 6 made no
+// seed of the kneel, the sprint and the walk worse, and 4 fewer serve seeds (8, 6: 12);
+// gate_max_mm made a kneel seed 0.28 points worse.
+constexpr float kLostReachFactor = 4.0F;
 // ambiguous_take: the marker's prediction must be nearer than this share of the other's;
 // "no prediction" counts as infinitely far. Over fault seeds 1-16 (docs/ENGINE.md, step 9):
 // the serve's seed 11 99.50 -> 99.85 %, seeds 9 and 12 -0.02 and -0.01 points (a wrist
@@ -502,7 +510,7 @@ void Engine::time_update(int advance) noexcept {
     const float sigma = std::sqrt(noise * noise + t.own_err_mm * t.own_err_mm);
     t.gate_mm = std::clamp(config_.gate_sigma * sigma, config_.gate_min_mm, config_.gate_max_mm);
     t.error_gate_mm = t.gate_mm;
-    if (t.run < 3 && t.since_meas == advance) {
+    if (t.run < kKnownVelocityRun && t.since_meas == advance) {
       // Velocity not known yet: the marker may have moved as far as the fastest motion allows.
       const float reach =
           config_.max_speed_mm_per_s * static_cast<float>(advance) / config_.rate_hz;
@@ -540,11 +548,11 @@ void Engine::best_prediction(std::size_t m) noexcept {
     (void)t.avp.freeze();
   }
   if (t.state != TrackState::kLost) {
+    // In the frame a marker is lost, its own prediction is the filter's one-step prediction
+    // that pass 1 used; the average velocity takes over from the next frame (own_prediction).
+    // The average over 12 frames lags a sudden acceleration: the serve's pooled lag-0 fill
+    // error at <= 25 ms was 29.0 mm with it for that frame, 16.5 mm without.
     own_prediction(t, advance_);
-    if (t.since_meas <= advance_ && config_.own_predictor == OwnPredictor::kAverageVelocity &&
-        t.avp.frozen()) {
-      t.own_mm = t.avp.predict(t.since_meas);
-    }
   }
   Vec3f pos = Vec3f::Zero();
   float err = 0.0F;
@@ -569,6 +577,16 @@ void Engine::best_prediction(std::size_t m) noexcept {
   const float noise = model_.noise_mm;
   const float sigma = std::sqrt(noise * noise + err * err);
   t.gate_mm = std::clamp(config_.gate_sigma * sigma, config_.gate_min_mm, config_.gate_max_mm);
+  if (t.since_meas == advance_ && t.state != TrackState::kLost && t.run >= kKnownVelocityRun) {
+    // Measured in the previous frame, its point not found in pass 1: it moved past its gate
+    // (a sudden acceleration, a jitter of the reconstruction) or it is hidden now. Its
+    // one-frame-old track is better evidence than the prediction of a marker hidden for
+    // longer, so in pass 2 and in the candidate rules its reach is kLostReachFactor gates.
+    // Case: the kneel's seed 60, RFTF at rest (gate 4.0 mm) with its point 4.2 mm off; RFTM,
+    // hidden 13 frames, took it at 0.96 of its 54 mm gate and held it for 13 frames. Not for
+    // a young track: its gate is already the reach of the fastest motion.
+    t.gate_mm = std::min(kLostReachFactor * t.gate_mm, config_.gate_max_mm);
+  }
 }
 
 namespace {
@@ -922,7 +940,7 @@ void Engine::return_reached_points() noexcept {
   const std::size_t n = model_.marker_count;
   for (std::size_t m = 0; m < n; ++m) {
     Track& t = tracks_[m];
-    if (t.point < 0 || t.run >= 3 || t.since_meas != advance_) {
+    if (t.point < 0 || t.run >= kKnownVelocityRun || t.since_meas != advance_) {
       continue;
     }
     const auto p = static_cast<std::size_t>(t.point);

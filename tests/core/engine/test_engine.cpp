@@ -1734,7 +1734,7 @@ TEST_CASE("a point seen beside a marker is not that marker when the marker hides
   }
   const bool in_gate = GENERATE(true, false);
   INFO((in_gate ? "reflection in the gate" : "reflection outside the gate"));
-  const Vec3f reflection = sc.base + (in_gate ? Vec3f(0, 3.0F, 0) : Vec3f(-15, 5, 0));
+  const Vec3f reflection = sc.base + (in_gate ? Vec3f(0, 3.0F, 0) : Vec3f(-20, 5, 0));
   fb.ghosts = {reflection};
   if (with_ids) {
     fb.ghost_ids = {90};
@@ -1835,6 +1835,50 @@ TEST_CASE("a young track's reach does not take the point of a marker that moved 
   CHECK(r.correct(0));
   CHECK(r.engine->assigned_point(1) < 0);
   CHECK(r.out.markers[1].state == MarkerState::kPredicted);
+}
+
+TEST_CASE("a marker that lost its point by a jitter past its gate keeps it against a hidden one",
+          "[engine][association]") {
+  // A at rest (a long track: its gate is the minimum, 4 mm); B at rest 39 mm away, hidden for
+  // 10 frames (its own-history gate has grown to about 40 mm). A's point jitters 6 mm towards
+  // B: outside A's gate, so pass 1 has no edge for it, and 33 mm from B's prediction, inside
+  // B's gate. A lost its point one frame ago and B ten: in pass 2 A's reach is four of its
+  // gates, and the point is nearer A in gates. It is A's.
+  core::engine::MarkerModel model;
+  REQUIRE(model.add_marker("A") == core::Status::kOk);
+  REQUIRE(model.add_marker("B") == core::Status::kOk);
+  model.noise_mm = 0.3F;
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(2);
+  fb.ids.assign(2, 0);  // anonymous: no source id carries A across the jitter
+  const Vec3f a(0, 0, 1000);
+  const Vec3f b = a + Vec3f(39, 0, 0);
+  fb.hidden[1] = true;
+  for (int k = 0; k < 20; ++k) {
+    r.step(fb, {a, b});
+    REQUIRE(r.correct(0));
+  }
+  fb.hidden[1] = false;
+  for (int k = 0; k < 20; ++k) {
+    r.step(fb, {a, b});
+    REQUIRE(r.correct(0));
+    REQUIRE(r.correct(1));
+  }
+  fb.hidden[1] = true;
+  for (int k = 0; k < 10; ++k) {
+    r.step(fb, {a, b});
+    REQUIRE(r.correct(0));
+  }
+  const Vec3f jittered = a + Vec3f(6, 0, 0);
+  r.step(fb, {jittered, b});
+  INFO("A's gate " << r.engine->gate_mm(0) << " mm, B's " << r.engine->gate_mm(1) << " mm");
+  CHECK((jittered - r.engine->predicted_mm(1)).norm() < r.engine->gate_mm(1));
+  CHECK(r.correct(0));
+  CHECK(r.engine->assigned_point(1) < 0);
+  r.step(fb, {a, b});
+  CHECK(r.correct(0));
+  CHECK(r.engine->assigned_point(1) < 0);
 }
 
 TEST_CASE("a point a hidden marker took that fits its never-seen neighbour goes to that one",
