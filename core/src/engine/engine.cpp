@@ -182,6 +182,10 @@ constexpr float kFreePointMargin = 4.0F;
 // leak 0.003 points more).
 constexpr int kFreePointMinChecked = 3;
 constexpr float kFreePointNoBreakMargin = 3.0F;
+// ... and not when its own point's mean squared residual per distance is below this (RMS
+// e ~ 0.3): the reflections taken in the cases above had 0.14 (seed 4, STRN) and 0.25
+// (seed 7, RUPA). Measured 0.4 and 0.6 in sums over the distances: the same 4 seeds better.
+constexpr float kFreePointNoBreakMinMisfit = 0.1F;
 // ... and for a provisional marker whose point breaks a distance, the free point may lie this
 // far from the prediction whatever the gate (a reflection follows a marker at up to 60 mm in
 // the default fault profile). Session 12, seeds 1-128: the walk's seed 110 98.92 -> 99.98 %
@@ -1031,7 +1035,8 @@ void Engine::hand_to_hidden_neighbour() noexcept {
   }
 }
 
-bool Engine::take_fitting_free_point(std::size_t m, float margin, float reach_floor_mm) noexcept {
+bool Engine::take_fitting_free_point(std::size_t m, float margin, float reach_floor_mm,
+                                     float min_misfit) noexcept {
   // A marker followed from the previous frame may take a reflection that follows it, when the
   // reflection lies nearer its prediction than its own point (the serve's seed 5: RPSI's
   // point 14.7 mm from the prediction, just outside its 14.6 mm gate, a reflection 18 mm
@@ -1048,11 +1053,19 @@ bool Engine::take_fitting_free_point(std::size_t m, float margin, float reach_fl
   // distances to RSHO, RELB and RBAK, tolerances 36-63 mm; followed for 15 frames). The
   // reach is at least reach_floor_mm: a provisional marker re-acquired on a reflection that
   // follows it is followed within a tight gate, and its own point comes back at the
-  // reflection's offset (the walk's seed 110: R.Wrist.Med, 39 mm, gate 8.8 mm).
+  // reflection's offset (the walk's seed 110: R.Wrist.Med, 39 mm, gate 8.8 mm). A point whose
+  // mean squared residual is below min_misfit is kept: it fits as well as the model can tell
+  // (the serve's seed 48: LFIN re-acquired, its point 1.2 mm from the prediction with a
+  // misfit of 0.025 per distance, traded for a reflection 26 mm off at 0.006, which it then
+  // followed for 5 frames and lost, 30 frames unlabeled).
   const std::size_t n = model_.marker_count;
   Track& t = tracks_[m];
   const auto p = static_cast<std::size_t>(t.point);
-  const float rm = pair_misfit(m, pts_[p], n);
+  int cm = 0;
+  const float rm = pair_misfit(m, pts_[p], n, &cm);
+  if (cm > 0 && rm < min_misfit * static_cast<float>(cm)) {
+    return false;
+  }
   const float reach = std::max(kFreePointGates * t.gate_mm, reach_floor_mm);
   const float reach2 = reach * reach;
   int best = -1;
@@ -1213,7 +1226,8 @@ void Engine::check_consistency() noexcept {
     const bool breaks = bad >= 1.0F && checked >= 2;
     if ((breaks || (provisional && checked >= kFreePointMinChecked)) && t.since_meas == advance_ &&
         take_fitting_free_point(m, breaks ? kFreePointMargin : kFreePointNoBreakMargin,
-                                breaks && provisional ? kFreePointReachFloorMm : 0.0F)) {
+                                breaks && provisional ? kFreePointReachFloorMm : 0.0F,
+                                breaks ? 0.0F : kFreePointNoBreakMinMisfit)) {
       p = static_cast<std::size_t>(t.point);
       bad = constraint_score(m, pts_[p], &checked, &r2);
     }

@@ -1525,6 +1525,48 @@ TEST_CASE("a marker re-acquired on a reflection beside it takes its own point wh
   CHECK(run.correct_at_end);
 }
 
+TEST_CASE(
+    "a re-acquired marker whose point fits well keeps it against a reflection that fits better",
+    "[engine][consistency][ghosts]") {
+  // M has only loose distances (std 12 mm, tolerance 37.5 mm) to three anchors 200 mm away;
+  // it sits 9.4 mm further from each than the model's mean (e ~ 0.25). M is hidden for 20
+  // frames and re-acquired on its own point; in the next frame a reflection appears 15.6 mm
+  // beside it, exactly at the model's distances. M's point fits already (a mean squared
+  // residual of 0.06 per distance): M keeps it, though the reflection fits more than three
+  // times better.
+  const Vec3f o(0.0F, 0.0F, 1000.0F);
+  const std::vector<Vec3f> model_pos = {o + Vec3f(-200.0F, 0.0F, 0.0F),
+                                        o + Vec3f(0.0F, -200.0F, 0.0F),
+                                        o + Vec3f(0.0F, 0.0F, -200.0F), o};
+  const core::engine::MarkerModel model = pairs_model(
+      {"A0", "A1", "A2", "M"}, model_pos,
+      {{0, 1, 0.5F}, {0, 2, 0.5F}, {1, 2, 0.5F}, {0, 3, 12.0F}, {1, 3, 12.0F}, {2, 3, 12.0F}},
+      500.0F);
+  std::vector<Vec3f> pos = model_pos;
+  pos[3] = o + Vec3f(9.0F, 9.0F, 9.0F);
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(4);
+  fb.ids.assign(4, 0);
+  int on_reflection = 0;
+  for (int f = 0; f < 80; ++f) {
+    fb.hidden[3] = f >= 40 && f < 60;
+    fb.ghosts.clear();
+    if (f >= 61) {
+      fb.ghosts.push_back(o);
+    }
+    r.step(fb, pos);
+    INFO("frame " << f);
+    if (f < 40 || f == 60) {
+      REQUIRE(r.correct(3));
+    }
+    const int p = r.engine->assigned_point(3);
+    on_reflection += (f >= 61 && p >= 0 && r.truth[static_cast<std::size_t>(p)] < 0) ? 1 : 0;
+  }
+  CHECK(on_reflection == 0);
+  CHECK(r.correct(3));
+}
+
 TEST_CASE("a marker followed on a reflection takes its own point back beyond two gates",
           "[engine][consistency][ghosts]") {
   // M has loose distances (std 12 mm, tolerance 37.5 mm) to three anchors 200 mm away and a

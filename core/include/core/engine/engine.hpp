@@ -352,9 +352,10 @@ class Engine {
   [[nodiscard]] std::size_t better_hidden_owner(std::size_t m, std::size_t p) const noexcept;
   /// A measured marker whose point breaks a distance (or a provisional one with enough
   /// distances measured) takes a free point near its prediction that breaks none (a
-  /// reflection that followed it took its place), with `margin` times less misfit; true when
-  /// it did.
-  bool take_fitting_free_point(std::size_t m, float margin, float reach_floor_mm = 0.0F) noexcept;
+  /// reflection that followed it took its place), with `margin` times less misfit, unless its
+  /// own point's mean squared residual per distance is below `min_misfit`; true when it did.
+  bool take_fitting_free_point(std::size_t m, float margin, float reach_floor_mm = 0.0F,
+                               float min_misfit = 0.0F) noexcept;
   void handle_leftovers() noexcept;
   void identify_candidates() noexcept;
   /// Whether point cpt (at cp) fits m's constraints but one: at least min_checked measured,
