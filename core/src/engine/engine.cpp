@@ -199,6 +199,9 @@ constexpr float kFreePointReachFloorMm = 80.0F;
 // changed; 3.5 misses seed 7's case (e = -3.2); with tight distances too, seed 13 99.90 ->
 // 99.88 % (a wrist bar's RWRA dropped against RWRB).
 constexpr float kGrossBreakTol = 3.0F;
+// check_consistency's limit on a provisional marker's mean squared residual is this many
+// times provisional_max_r2 when only two tight distances are measured.
+constexpr float kTwoTightR2Factor = 2.0F;
 // Near-prediction identification of a candidate the structured search left (one constraint
 // broken by skin stretch at speed): only for a marker hidden at most kNearMaxGapS (the reach
 // of a longer gap's gate lets near ghosts in: without the bound tennis seed 1 leaked 3.04 %
@@ -1212,8 +1215,19 @@ void Engine::check_consistency() noexcept {
     const auto breaks_half = [](float bad, int checked) {
       return bad >= 1.0F && 2.0F * bad >= static_cast<float>(checked);
     };
-    const auto strict_fails = [this, &breaks_half](float bad, int checked, float r2) {
-      return breaks_half(bad, checked) || r2 > config_.provisional_max_r2;
+    // The mean over only two tight distances is the noisier statistic: its limit is
+    // kTwoTightR2Factor times the configured one (the serve's seed 25: RBAK re-acquired on its
+    // own point, CLAV's distance at e = -1.0 and STRN's at -0.24 at the serve's impact, mean
+    // 0.55, dropped for 50 frames; fault seeds 1-128: 22 better, 2 worse; 3 and 4 times made
+    // 55 sprint seeds worse).
+    int tight_checked = 0;
+    for (const Neighbor& nb : adj_[m]) {
+      tight_checked += tracks_[nb.other].point >= 0 && nb.tol_mm <= kTightTolMm ? 1 : 0;
+    }
+    const float max_r2 =
+        config_.provisional_max_r2 * (tight_checked == 2 ? kTwoTightR2Factor : 1.0F);
+    const auto strict_fails = [max_r2, &breaks_half](float bad, int checked, float r2) {
+      return breaks_half(bad, checked) || r2 > max_r2;
     };
     int checked = 0;
     float r2 = 0.0F;

@@ -1567,6 +1567,52 @@ TEST_CASE(
   CHECK(r.correct(3));
 }
 
+TEST_CASE("a re-acquired marker with two tight distances is judged by twice the mean limit",
+          "[engine][consistency]") {
+  // M has two tight distances (std 2 mm, tolerance 7.6 mm) to A0 and A1, 300 mm away, and a
+  // loose one (std 12 mm, tolerance 37.5 mm) to A2, 200 mm away. M is hidden for 1.1 s
+  // (longer than the near-prediction rule's bound and than the last sight's distances are
+  // trusted for) and reappears 40 mm off: the tight
+  // distances at e = -0.96 and -0.36, a mean squared residual of 0.53 (above
+  // provisional_max_r2, 0.5; within twice it), the loose one broken at e = 1.04 (so the
+  // structured search cannot place it). M is re-acquired and kept. Reappearing 12 mm off
+  // with the tight ones at e = -1.26 and -0.98 (mean 1.28) and the loose one fitting, it is
+  // not.
+  const Vec3f o(0.0F, 0.0F, 1000.0F);
+  const std::vector<Vec3f> model_pos = {o + Vec3f(-300.0F, 0.0F, 0.0F),
+                                        o + Vec3f(0.0F, -300.0F, 0.0F),
+                                        o + Vec3f(0.0F, 0.0F, -200.0F), o};
+  const core::engine::MarkerModel model = pairs_model(
+      {"A0", "A1", "A2", "M"}, model_pos,
+      {{0, 1, 0.5F}, {0, 2, 0.5F}, {1, 2, 0.5F}, {0, 3, 2.0F}, {1, 3, 2.0F}, {2, 3, 12.0F}},
+      600.0F);
+  const bool within = GENERATE(true, false);
+  INFO((within ? "mean 0.53" : "mean 1.28"));
+  std::vector<Vec3f> pos = model_pos;
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(4);
+  fb.ids.assign(4, 0);
+  for (int f = 0; f < 270; ++f) {
+    fb.hidden[3] = f >= 40 && f < 260;
+    if (f == 260) {
+      pos[3] = o + (within ? Vec3f(-9.98F, -5.45F, 38.73F) : Vec3f(-9.7F, -7.66F, -0.38F));
+    }
+    r.step(fb, pos);
+    INFO("frame " << f);
+    if (f < 40) {
+      REQUIRE(r.correct(3));
+    }
+    if (f >= 260) {
+      if (within) {
+        CHECK(r.correct(3));
+      } else {
+        CHECK(r.engine->assigned_point(3) < 0);
+      }
+    }
+  }
+}
+
 TEST_CASE("a marker followed on a reflection takes its own point back beyond two gates",
           "[engine][consistency][ghosts]") {
   // M has loose distances (std 12 mm, tolerance 37.5 mm) to three anchors 200 mm away and a
