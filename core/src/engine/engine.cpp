@@ -78,6 +78,9 @@ constexpr int kKnownVelocityRun = 3;
 // seed of the kneel, the sprint and the walk worse, and 4 fewer serve seeds (8, 6: 12);
 // gate_max_mm made a kneel seed 0.28 points worse.
 constexpr float kLostReachFactor = 4.0F;
+// Distances measured for a point inside that reach to count as the marker continuing its track
+// in check_consistency's established-marker rule.
+constexpr int kReachMinChecked = 3;
 // ambiguous_take: the marker's prediction must be nearer than this share of the other's;
 // "no prediction" counts as infinitely far. Over fault seeds 1-16 (docs/ENGINE.md, step 9):
 // the serve's seed 11 99.50 -> 99.85 %, seeds 9 and 12 -0.02 and -0.01 points (a wrist
@@ -1270,9 +1273,19 @@ void Engine::check_consistency() noexcept {
     // are judged on their own (the serve's seed 11: the hidden RWRA took a head marker's
     // point in pass 2, RFIN, 12 mm from its prediction, was dropped with it, and RWRA then
     // took RFIN's point as a leftover).
+    // A marker that lost its point in pass 1 and took one within its wider reach (inside
+    // kLostReachFactor of its pass-1 gate, best_prediction) continues its track too, when at
+    // least kReachMinChecked distances are measured: the sprint's feet at 250 Hz, their points
+    // just past the gate with loose distances stretched (fault seeds 1-128: 100 better, none
+    // worse). With two, the serve's RFRM at the impact kept RUPA's point (seed 52 99.87 ->
+    // 95.01 %).
+    const bool reached =
+        t.since_meas == advance_ && checked >= kReachMinChecked &&
+        (pts_[p] - t.pred_mm).squaredNorm() <=
+            kLostReachFactor * kLostReachFactor * t.error_gate_mm * t.error_gate_mm;
     float established_bad = bad;
     int established_checked = checked;
-    if (!provisional && continuing && bad >= 2.0F) {
+    if (!provisional && (continuing || reached) && bad >= 2.0F) {
       (void)constraint_score(m, pts_[p], nullptr, nullptr, false, &established_bad);
       for (const Neighbor& nb : adj_[m]) {
         const Track& tn = tracks_[nb.other];

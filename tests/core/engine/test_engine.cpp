@@ -1969,6 +1969,53 @@ TEST_CASE("a marker that lost its point by a jitter past its gate keeps it again
   CHECK(r.engine->assigned_point(1) < 0);
 }
 
+TEST_CASE(
+    "an established marker that took its point in its wider reach keeps it on stretched loose "
+    "distances",
+    "[engine][consistency][association]") {
+  // M, at rest, has three loose distances (std 12 mm, tolerance 37.5 mm) to anchors 180-220 mm
+  // away; the model's mean of two of them is 33.75 mm shorter (e = 0.9). M's point jitters
+  // 10 mm away from those two anchors: outside its 4 mm gate, inside the four gates of a
+  // marker that lost its point in pass 1, and both distances now break (e ~ 1.1) though
+  // neither by twice its tolerance. M continues its own track and keeps the point.
+  const Vec3f o(0.0F, 0.0F, 1000.0F);
+  core::engine::MarkerModel model;
+  for (const char* n : {"A0", "A1", "A2", "M"}) {
+    REQUIRE(model.add_marker(n) == core::Status::kOk);
+  }
+  model.noise_mm = 0.3F;
+  model.extent_mm = 600.0F;
+  std::vector<Vec3f> pos = {o + Vec3f(-200.0F, 0.0F, 0.0F), o + Vec3f(0.0F, -220.0F, 0.0F),
+                            o + Vec3f(0.0F, 0.0F, -180.0F), o};
+  for (MarkerIndex i = 0; i < 3; ++i) {
+    for (MarkerIndex j = i + 1; j < 3; ++j) {
+      REQUIRE(model.add_constraint(i, j, (pos[i] - pos[j]).norm(), 0.5F) == core::Status::kOk);
+    }
+  }
+  REQUIRE(model.add_constraint(0, 3, 200.0F - 33.75F, 12.0F) == core::Status::kOk);
+  REQUIRE(model.add_constraint(1, 3, 220.0F - 33.75F, 12.0F) == core::Status::kOk);
+  REQUIRE(model.add_constraint(2, 3, 180.0F, 12.0F) == core::Status::kOk);
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(4);
+  fb.ids.assign(4, 0);
+  for (int k = 0; k < 40; ++k) {
+    r.step(fb, pos);
+    for (std::size_t m = 0; m < 4; ++m) {
+      REQUIRE(r.correct(m));
+    }
+  }
+  pos[3] = o + Vec3f(10.0F, 10.0F, 0.0F).normalized() * 10.0F;
+  for (int k = 0; k < 10; ++k) {
+    r.step(fb, pos);
+    INFO("frame " << k << " after the jitter");
+    if (k == 0) {
+      REQUIRE((pos[3] - r.engine->predicted_mm(3)).norm() > 4.0F);
+    }
+    CHECK(r.correct(3));
+  }
+}
+
 TEST_CASE("a point a hidden marker took that fits its never-seen neighbour goes to that one",
           "[engine][association]") {
   // Three anchors; Q with loose distances to them (std 8 mm), P 60 mm from Q with tight ones
