@@ -320,11 +320,11 @@ TEST_CASE("a group of markers that holds the wrong points is labeled again",
   };
   // Seed 63: one distance broken for a while, and a labeling of the group that fits 12 times
   // better (kRegionGainOneBroken; 99.11 % and 1 swap with the two-broken rule alone).
-  // Seed 25's bound was 0.996 until the innovation mean square got a time constant in
-  // seconds (session 13): 99.66 -> 99.42 %, the racket arm (RUPA on RFRM's point, frames
-  // 203-248), not the feet; without reidentify_region it is 97.70 % and 3 swaps.
+  // Seed 25: 99.77 % since session 14 (99.42 % in session 13, when the innovation mean square
+  // got a time constant in seconds and RUPA took RFRM's point in frames 203-248, not the
+  // feet; 99.66 % before); without reidentify_region it is 97.70 % and 3 swaps.
   for (const Case c :
-       {Case{25, 0.993, 2}, Case{19, 0.993, 2}, Case{34, 0.997, 1}, Case{63, 0.995, 0}}) {
+       {Case{25, 0.996, 2}, Case{19, 0.993, 2}, Case{34, 0.997, 1}, Case{63, 0.995, 0}}) {
     INFO("seed " << c.seed);
     const engine::SimResult r =
         simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
