@@ -2259,12 +2259,12 @@ void Engine::note_continued_candidate(std::size_t k) noexcept {
   }
 }
 
-bool Engine::coexisted(std::size_t m, std::size_t k) const noexcept {
+bool Engine::coexisted(std::size_t m, std::size_t k, int pending) const noexcept {
   // A sight that failed the model does not count: a marker that followed a swapped source id
   // onto another's point may have left its own point to the candidate.
   const Track& t = tracks_[m];
   return t.state != TrackState::kUnseen && t.point < 0 && t.fit_once &&
-         last_frame_number_ - t.fit_frame <= static_cast<std::uint64_t>(cands_[k].span);
+         last_frame_number_ - t.fit_frame <= static_cast<std::uint64_t>(cands_[k].span + pending);
 }
 
 Vec3f Engine::candidate_expect(const Candidate& c) const noexcept {
@@ -2287,9 +2287,8 @@ void Engine::match_live_candidates() noexcept {
   for (std::size_t i = 0; i < nlive_cands_; ++i) {
     const Candidate& c = cands_[static_cast<std::size_t>(live_cands_[i])];
     cand_nearest_[i] = -1;
-    if (c.span < advance_) {
-      continue;  // no marker measured since it appeared (every sight is >= advance_ ago)
-    }
+    // A candidate born in the previous frame (span 0) counts too: ghost_beside may count that
+    // frame (its pending frames).
     float nd = 0.5F * config_.gate_max_mm;
     for (std::size_t q = 0; q < npts_; ++q) {
       const float d = owner_[q] != -2 ? continuation_mm(q, c) : 1.0e30F;
@@ -2318,8 +2317,17 @@ void Engine::match_live_candidates() noexcept {
 }
 
 bool Engine::ghost_beside(std::size_t m, std::size_t p, float d2) const noexcept {
+  // Association runs before handle_leftovers brings the candidates' spans up to this frame,
+  // so a candidate's span does not yet count the previous frame, in which it was seen beside a
+  // marker measured then. For a point the marker reaches only through the wider reach of a
+  // lost point (outside its pass-1 gate) that frame counts (pending): the walk's seed 50,
+  // L.Midfoot.Lat took a ghost born beside it the frame before, 46 mm off (gate 15.7 mm,
+  // reach 63 mm), and followed it for 10 frames (0.178 % of the output). For every point:
+  // the serve 0.012 points worse.
   const int k = continues_[p];
-  if (k < 0 || !coexisted(m, static_cast<std::size_t>(k))) {
+  const Track& t = tracks_[m];
+  const bool wide = t.since_meas == advance_ && d2 > t.error_gate_mm * t.error_gate_mm;
+  if (k < 0 || !coexisted(m, static_cast<std::size_t>(k), wide ? advance_ : 0)) {
     return false;
   }
   const Candidate& c = cands_[static_cast<std::size_t>(k)];

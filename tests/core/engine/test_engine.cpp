@@ -2016,6 +2016,53 @@ TEST_CASE(
   }
 }
 
+TEST_CASE("a marker that lost its point does not take a ghost born beside it the frame before",
+          "[engine][ghosts][association]") {
+  // A at rest (gate 4 mm); in the frame a reflection appears 10 mm beside it, A is still
+  // measured (C, never seen, is missing: the reflection becomes a candidate; C's distance to
+  // B rules it out for C). In the next frame A is hidden and the reflection stays: outside
+  // A's pass-1 gate, inside the four gates of a marker that lost its point in pass 1, but it
+  // was seen beside A. A is predicted, not measured on it. (From the fifth hidden frame A's
+  // own gate reaches the reflection, and the older rule, which does not count the frame the
+  // reflection was born in, lets A take it: counting it for every point cost the serve 0.012
+  // points.)
+  core::engine::MarkerModel model;
+  REQUIRE(model.add_marker("A") == core::Status::kOk);
+  REQUIRE(model.add_marker("B") == core::Status::kOk);
+  REQUIRE(model.add_marker("C") == core::Status::kOk);
+  REQUIRE(model.add_constraint(1, 2, 500.0F, 1.0F) == core::Status::kOk);
+  model.noise_mm = 0.3F;
+  model.extent_mm = 600.0F;
+  Run r;
+  REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
+  FrameBuilder fb(3);
+  fb.ids.assign(3, 0);
+  fb.hidden[2] = true;
+  const Vec3f a(0, 0, 1000);
+  const std::vector<Vec3f> pos = {a, a + Vec3f(0, 300, 0), a + Vec3f(0, 800, 0)};
+  for (int k = 0; k < 40; ++k) {
+    fb.hidden[1] = k == 0;  // B appears after A: no source ids, slot order at start-up
+    r.step(fb, pos);
+    REQUIRE(r.correct(0));
+    REQUIRE((k == 0 || r.correct(1)));
+  }
+  const Vec3f reflection = a + Vec3f(10, 0, 0);
+  fb.ghosts = {reflection};
+  r.step(fb, pos);
+  REQUIRE(r.correct(0));
+  fb.hidden[0] = true;
+  for (int k = 0; k < 4; ++k) {
+    r.step(fb, pos);
+    INFO("frame " << k << " with A hidden");
+    if (k == 0) {
+      REQUIRE((reflection - r.engine->predicted_mm(0)).norm() > 4.0F);
+      REQUIRE((reflection - r.engine->predicted_mm(0)).norm() < r.engine->gate_mm(0));
+    }
+    CHECK(r.engine->assigned_point(0) < 0);
+    CHECK(r.out.markers[0].state == MarkerState::kPredicted);
+  }
+}
+
 TEST_CASE("a point a hidden marker took that fits its never-seen neighbour goes to that one",
           "[engine][association]") {
   // Three anchors; Q with loose distances to them (std 8 mm), P 60 mm from Q with tight ones

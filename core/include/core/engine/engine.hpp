@@ -371,8 +371,9 @@ class Engine {
   /// distances (judged without each other) and breaks its own hands the point over.
   void hand_to_hidden_neighbour() noexcept;
   /// Whether marker m was measured while candidate k already had its points: then the
-  /// candidate is another point (a ghost beside it), not m reappearing.
-  [[nodiscard]] bool coexisted(std::size_t m, std::size_t k) const noexcept;
+  /// candidate is another point (a ghost beside it), not m reappearing. pending: frames the
+  /// candidate's span does not count yet (before handle_leftovers updates it).
+  [[nodiscard]] bool coexisted(std::size_t m, std::size_t k, int pending = 0) const noexcept;
   /// predicted: m has a prediction of its own (only mates hidden very briefly count).
   [[nodiscard]] bool far_from_hidden_mates(std::size_t m, const Vec3f& cp, const std::int16_t* pom,
                                            bool predicted = false) const noexcept;
