@@ -1103,7 +1103,7 @@ void Engine::assign(std::size_t m, int point, std::uint32_t /*sid*/) noexcept {
 }
 
 float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked, float* mean_r2,
-                               bool recent, float* wide_bad) const noexcept {
+                               bool recent, float* wide_bad, int* tight_checked) const noexcept {
   // Number of measured neighbours whose distance is outside the tolerance; optionally the
   // mean squared normalised residual ((d - mean) / tol)^2 over them.
   float bad = 0.0F;
@@ -1175,6 +1175,9 @@ float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked, fl
   if (mean_r2 != nullptr) {
     *mean_r2 = tight >= 2 ? r2 / static_cast<float>(tight) : 0.0F;
   }
+  if (tight_checked != nullptr) {
+    *tight_checked = tight;
+  }
   return bad;
 }
 
@@ -1224,17 +1227,15 @@ void Engine::check_consistency() noexcept {
     // 0.55, dropped for 50 frames; fault seeds 1-128: 22 better, 2 worse; 3 and 4 times made
     // 55 sprint seeds worse).
     int tight_checked = 0;
-    for (const Neighbor& nb : adj_[m]) {
-      tight_checked += tracks_[nb.other].point >= 0 && nb.tol_mm <= kTightTolMm ? 1 : 0;
-    }
-    const float max_r2 =
-        config_.provisional_max_r2 * (tight_checked == 2 ? kTwoTightR2Factor : 1.0F);
-    const auto strict_fails = [max_r2, &breaks_half](float bad, int checked, float r2) {
+    const auto strict_fails = [this, &breaks_half, &tight_checked](float bad, int checked,
+                                                                   float r2) {
+      const float max_r2 =
+          config_.provisional_max_r2 * (tight_checked == 2 ? kTwoTightR2Factor : 1.0F);
       return breaks_half(bad, checked) || r2 > max_r2;
     };
     int checked = 0;
     float r2 = 0.0F;
-    float bad = constraint_score(m, pts_[p], &checked, &r2);
+    float bad = constraint_score(m, pts_[p], &checked, &r2, false, nullptr, &tight_checked);
     // Frames in a row its point broke a distance (reidentify_region, next frame).
     t.break_run =
         bad >= 1.0F ? static_cast<std::uint8_t>(std::min(t.break_run + 1, 255)) : std::uint8_t{0};
@@ -1246,7 +1247,7 @@ void Engine::check_consistency() noexcept {
                                 breaks && provisional ? kFreePointReachFloorMm : 0.0F,
                                 breaks ? 0.0F : kFreePointNoBreakMinMisfit)) {
       p = static_cast<std::size_t>(t.point);
-      bad = constraint_score(m, pts_[p], &checked, &r2);
+      bad = constraint_score(m, pts_[p], &checked, &r2, false, nullptr, &tight_checked);
     }
     const bool strict_fail = strict_fails(bad, checked, r2);
     // Only a sight that fits the model by the strict rule may later serve as the reference of
@@ -2576,18 +2577,34 @@ void Engine::identify_candidates() noexcept {
     // frame 0 (e = -1.5), RTIAP's to RTIAD in frame 1 (e = 1.1); both were unlabeled until
     // frame 3. Without a prediction to bound where the marker can be, one more distance is
     // needed than near a prediction (kUnseenMinChecked).
+    // The never-seen markers with enough measured neighbours (the pairs below cost one
+    // constraint_score each).
+    std::array<std::int16_t, kMaxMarkers> eligible{};
+    std::size_t ne = 0;
+    for (std::size_t m = 0; m < n; ++m) {
+      if (tracks_[m].state != TrackState::kUnseen || tracks_[m].point >= 0) {
+        continue;
+      }
+      int measured_nb = 0;
+      for (const Neighbor& nb : adj_[m]) {
+        measured_nb += tracks_[nb.other].point >= 0 ? 1 : 0;
+      }
+      if (measured_nb >= kUnseenMinChecked) {
+        eligible[ne++] = static_cast<std::int16_t>(m);
+      }
+    }
     std::array<std::int16_t, kMaxPoints> unseen_m{};
     std::array<std::uint8_t, kMaxMarkers> fitted{};
     for (std::size_t ci = 0; ci < nc; ++ci) {
       unseen_m[ci] = -1;
-      if (taken[ci] != 0) {
+      if (taken[ci] != 0 || ne == 0) {
         continue;
       }
       int hits = 0;
       const auto cpt = static_cast<std::size_t>(cands_[static_cast<std::size_t>(cidx[ci])].point);
-      for (std::size_t m = 0; m < n; ++m) {
-        if (tracks_[m].state != TrackState::kUnseen || tracks_[m].point >= 0 ||
-            !fits_but_one(m, cpos[ci], cpt, kUnseenMinChecked)) {
+      for (std::size_t e = 0; e < ne; ++e) {
+        const auto m = static_cast<std::size_t>(eligible[e]);
+        if (!fits_but_one(m, cpos[ci], cpt, kUnseenMinChecked)) {
           continue;
         }
         ++hits;

@@ -339,8 +339,8 @@ class Engine {
   /// marker's last sight (nsnap_mm). wide_bad: the broken count when a loose constraint
   /// (tolerance > kTightTolMm) breaks only beyond twice its tolerance.
   float constraint_score(std::size_t m, const Vec3f& pos, int* checked = nullptr,
-                         float* mean_r2 = nullptr, bool recent = false,
-                         float* wide_bad = nullptr) const noexcept;
+                         float* mean_r2 = nullptr, bool recent = false, float* wide_bad = nullptr,
+                         int* tight_checked = nullptr) const noexcept;
   /// The largest |e| of point pos over m's measured tight distances (tolerance <= kTightTolMm).
   [[nodiscard]] float max_tight_e(std::size_t m, const Vec3f& pos) const noexcept;
   void check_consistency() noexcept;
