@@ -1572,12 +1572,11 @@ TEST_CASE("a re-acquired marker with two tight distances is judged by twice the 
   // M has two tight distances (std 2 mm, tolerance 7.6 mm) to A0 and A1, 300 mm away, and a
   // loose one (std 12 mm, tolerance 37.5 mm) to A2, 200 mm away. M is hidden for 1.1 s
   // (longer than the near-prediction rule's bound and than the last sight's distances are
-  // trusted for) and reappears 40 mm off: the tight
-  // distances at e = -0.96 and -0.36, a mean squared residual of 0.53 (above
-  // provisional_max_r2, 0.5; within twice it), the loose one broken at e = 1.04 (so the
-  // structured search cannot place it). M is re-acquired and kept. Reappearing 12 mm off
-  // with the tight ones at e = -1.26 and -0.98 (mean 1.28) and the loose one fitting, it is
-  // not.
+  // trusted for) and reappears 40 mm off: the tight distances at e = -0.96 and -0.36, a mean
+  // squared residual of 0.53 (above provisional_max_r2, 0.5; within twice it), the loose one
+  // broken at e = 1.04 (so the structured search cannot place it). M is re-acquired and kept.
+  // Reappearing 12 mm off with the tight ones at e = -1.26 and -0.98 (mean 1.28) and the loose
+  // one fitting, it is not.
   const Vec3f o(0.0F, 0.0F, 1000.0F);
   const std::vector<Vec3f> model_pos = {o + Vec3f(-300.0F, 0.0F, 0.0F),
                                         o + Vec3f(0.0F, -300.0F, 0.0F),
@@ -1894,10 +1893,7 @@ TEST_CASE("a young track's reach does not take the point of a marker that moved 
   // its gate is the reach of the fastest motion, 100 mm at 200 Hz) and hides again just as A
   // jumps 30 mm past its prediction (outside A's gate: A has no edge to its own point), 45 mm
   // from B. The point is nearer A's prediction than B's: it is A's.
-  core::engine::MarkerModel model;
-  REQUIRE(model.add_marker("A") == core::Status::kOk);
-  REQUIRE(model.add_marker("B") == core::Status::kOk);
-  model.noise_mm = 0.3F;
+  const core::engine::MarkerModel model = pairs_model({"A", "B"}, {}, {}, 0.0F);
   Run r;
   REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
   FrameBuilder fb(2);
@@ -1932,10 +1928,7 @@ TEST_CASE("a marker that lost its point by a jitter past its gate keeps it again
   // B: outside A's gate, so pass 1 has no edge for it, and 33 mm from B's prediction, inside
   // B's gate. A lost its point one frame ago and B ten: in pass 2 A's reach is four of its
   // gates, and the point is nearer A in gates. It is A's.
-  core::engine::MarkerModel model;
-  REQUIRE(model.add_marker("A") == core::Status::kOk);
-  REQUIRE(model.add_marker("B") == core::Status::kOk);
-  model.noise_mm = 0.3F;
+  const core::engine::MarkerModel model = pairs_model({"A", "B"}, {}, {}, 0.0F);
   Run r;
   REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
   FrameBuilder fb(2);
@@ -2026,20 +2019,14 @@ TEST_CASE("a marker that lost its point does not take a ghost born beside it the
   // own gate reaches the reflection, and the older rule, which does not count the frame the
   // reflection was born in, lets A take it: counting it for every point cost the serve 0.012
   // points.)
-  core::engine::MarkerModel model;
-  REQUIRE(model.add_marker("A") == core::Status::kOk);
-  REQUIRE(model.add_marker("B") == core::Status::kOk);
-  REQUIRE(model.add_marker("C") == core::Status::kOk);
-  REQUIRE(model.add_constraint(1, 2, 500.0F, 1.0F) == core::Status::kOk);
-  model.noise_mm = 0.3F;
-  model.extent_mm = 600.0F;
+  const Vec3f a(0, 0, 1000);
+  const std::vector<Vec3f> pos = {a, a + Vec3f(0, 300, 0), a + Vec3f(0, 800, 0)};
+  const core::engine::MarkerModel model = pairs_model({"A", "B", "C"}, pos, {{1, 2, 1.0F}}, 600.0F);
   Run r;
   REQUIRE(r.engine->configure(model, config200()) == core::Status::kOk);
   FrameBuilder fb(3);
   fb.ids.assign(3, 0);
   fb.hidden[2] = true;
-  const Vec3f a(0, 0, 1000);
-  const std::vector<Vec3f> pos = {a, a + Vec3f(0, 300, 0), a + Vec3f(0, 800, 0)};
   for (int k = 0; k < 40; ++k) {
     fb.hidden[1] = k == 0;  // B appears after A: no source ids, slot order at start-up
     r.step(fb, pos);
