@@ -96,8 +96,8 @@ TEST_CASE("sim on a 250 Hz sprint and a 60 Hz walk with the default faults", "[s
     const char* rel;
     double min_accuracy;
   };
-  // Target 99.9 %: met on both (measured seed 1: sprint 99.933 %, 11 of 16527 unlabeled,
-  // 13 before never-seen markers were identified on all distances but one; walk 99.982 %).
+  // Target 99.9 %: met on both (measured seed 1: sprint 99.958 %, 7 of 16527 unlabeled, 13
+  // before session 14's rules; walk 99.982 %).
   for (const Case c : {Case{"keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 0.999},
                        Case{"opensim-org+opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/"
                             "subject01_walk.trc",
