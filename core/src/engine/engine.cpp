@@ -187,7 +187,8 @@ constexpr int kFreePointMinChecked = 3;
 constexpr float kFreePointNoBreakMargin = 3.0F;
 // ... and not when its own point's mean squared residual per distance is below this (RMS
 // e ~ 0.3): the reflections taken in the cases above had 0.14 (seed 4, STRN) and 0.25
-// (seed 7, RUPA). Measured 0.4 and 0.6 in sums over the distances: the same 4 seeds better.
+// (seed 7, RUPA). Serve seeds 1-128: 4 better, none worse; as sums of 0.4 and 0.6 over the
+// distances 4 better and 1 worse; 0.15 and 0.2 per distance 1 and 2 better, 2 and 5 worse.
 constexpr float kFreePointNoBreakMinMisfit = 0.1F;
 // ... and for a provisional marker whose point breaks a distance, the free point may lie this
 // far from the prediction whatever the gate (a reflection follows a marker at up to 60 mm in
