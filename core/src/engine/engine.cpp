@@ -588,7 +588,7 @@ void Engine::best_prediction(std::size_t m) noexcept {
   const float noise = model_.noise_mm;
   const float sigma = std::sqrt(noise * noise + err * err);
   t.gate_mm = std::clamp(config_.gate_sigma * sigma, config_.gate_min_mm, config_.gate_max_mm);
-  if (t.since_meas == advance_ && t.state != TrackState::kLost && t.run >= kKnownVelocityRun) {
+  if (followed_last_frame(m)) {
     // Measured in the previous frame, its point not found in pass 1: it moved past its gate
     // (a sudden acceleration, a jitter of the reconstruction) or it is hidden now. Its
     // one-frame-old track is better evidence than the prediction of a marker hidden for
@@ -1282,7 +1282,7 @@ void Engine::check_consistency() noexcept {
     // worse). With two, the serve's RFRM at the impact kept RUPA's point (seed 52 99.87 ->
     // 95.01 %).
     const bool reached =
-        t.since_meas == advance_ && checked >= kReachMinChecked &&
+        followed_last_frame(m) && checked >= kReachMinChecked &&
         (pts_[p] - t.pred_mm).squaredNorm() <=
             kLostReachFactor * kLostReachFactor * t.error_gate_mm * t.error_gate_mm;
     float established_bad = bad;
@@ -2328,7 +2328,7 @@ bool Engine::ghost_beside(std::size_t m, std::size_t p, float d2) const noexcept
   // the serve 0.012 points worse.
   const int k = continues_[p];
   const Track& t = tracks_[m];
-  const bool wide = t.since_meas == advance_ && d2 > t.error_gate_mm * t.error_gate_mm;
+  const bool wide = followed_last_frame(m) && d2 > t.error_gate_mm * t.error_gate_mm;
   if (k < 0 || !coexisted(m, static_cast<std::size_t>(k), wide ? advance_ : 0)) {
     return false;
   }
@@ -2686,6 +2686,11 @@ void Engine::identify_candidates() noexcept {
       c.alive = false;
     }
   }
+}
+
+bool Engine::followed_last_frame(std::size_t m) const noexcept {
+  const Track& t = tracks_[m];
+  return t.since_meas == advance_ && t.state != TrackState::kLost && t.run >= kKnownVelocityRun;
 }
 
 bool Engine::fits_but_one(std::size_t m, const Vec3f& cp, std::size_t cpt,

@@ -358,6 +358,12 @@ class Engine {
                                float min_misfit = 0.0F) noexcept;
   void handle_leftovers() noexcept;
   void identify_candidates() noexcept;
+  /// Whether m was measured in the previous frame with a known velocity (kKnownVelocityRun
+  /// frames in a row) and is not lost. When pass 1 found no point for it, its gate in pass 2
+  /// and the candidate rules is kLostReachFactor times wider (best_prediction), and a point
+  /// inside that reach continues its track (check_consistency) unless it was born beside it
+  /// (ghost_beside).
+  [[nodiscard]] bool followed_last_frame(std::size_t m) const noexcept;
   /// Whether point cpt (at cp) fits m's constraints but one: at least min_checked measured,
   /// at most one broken, the tight ones' mean squared residual at most kNearMaxR2, no loose
   /// one broken grossly. The candidate rules for markers the structured search left out.
