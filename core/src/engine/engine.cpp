@@ -75,8 +75,8 @@ constexpr int kKnownVelocityRun = 3;
 // The gate of a marker measured in the previous frame that lost its point in pass 1, in
 // pass 2 and the candidate rules (best_prediction): this many times its gate, at most
 // gate_max_mm. Measured on seeds 1-128 with 1.5, 2, 3, 4, 6 and gate_max_mm: 4 and 6 made no
-// seed of the kneel, the sprint and the walk worse, and 4 fewer serve seeds (8, 6: 12);
-// gate_max_mm made a kneel seed 0.28 points worse.
+// seed of the kneel, the sprint and the walk worse; on the serve 4 made 8 seeds worse, 6
+// made 12; gate_max_mm made a kneel seed 0.28 points worse.
 constexpr float kLostReachFactor = 4.0F;
 // Distances measured for a point inside that reach to count as the marker continuing its track
 // in check_consistency's established-marker rule.
