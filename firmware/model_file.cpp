@@ -1,6 +1,7 @@
 #include "firmware/model_file.hpp"
 
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -80,11 +81,22 @@ std::string model_to_toml(const MarkerModel& m) {
     }
     o << "]\n";
   }
+  bool first_constraint = true;
   for (const auto& c : m.constraints) {
+    if (first_constraint) {
+      o << "\n# [[constraint]]: the distance between a and b, its mean and std over the trial and "
+           "(optional)\n# range_mm, the range it kept with its tails left out (`gapless model`: "
+           "the 0.5th and 99.5th\n# percentiles by default)\n";
+      first_constraint = false;
+    }
     o << "\n[[constraint]]\na = " << quoted(model_marker_name(m, c.a))
       << "\nb = " << quoted(model_marker_name(m, c.b))
       << "\nmean_mm = " << fmt(static_cast<double>(c.mean_mm))
       << "\nstd_mm = " << fmt(static_cast<double>(c.std_mm)) << "\n";
+    if (c.has_range()) {
+      o << "range_mm = [" << fmt(static_cast<double>(c.lo_mm)) << ", "
+        << fmt(static_cast<double>(c.hi_mm)) << "]\n";
+    }
   }
   for (const auto& c : m.chiralities) {
     o << "\n[[chirality]]\n# sign of ((b - a) x (c - a)) . (d - a) / (|b - a| |c - a| |d - a|); "
@@ -226,9 +238,22 @@ MarkerModel parse_model(const std::string& text, const std::string& name) {
       const std::size_t b = marker_ref(name, m, c->get("b"), "b");
       const double mean = get_number(name, c->get("mean_mm"), "mean_mm");
       const double sd = get_number(name, c->get("std_mm"), "std_mm");
-      const core::Status s =
-          m.add_constraint(static_cast<MarkerIndex>(a), static_cast<MarkerIndex>(b),
-                           static_cast<float>(mean), static_cast<float>(sd));
+      double lo = 0.0;
+      double hi = 0.0;
+      if (const toml::node* rn = c->get("range_mm")) {
+        const toml::array* ra = rn->as_array();
+        if (ra == nullptr || ra->size() != 2) {
+          fail(name, rn, "field 'range_mm' must be [lo, hi]");
+        }
+        lo = get_number(name, ra->get(0), "range_mm");
+        hi = get_number(name, ra->get(1), "range_mm");
+        if (!(lo >= 0.0 && lo <= mean && mean <= hi && std::isfinite(hi))) {
+          fail(name, rn, "field 'range_mm' needs 0 <= lo <= mean_mm <= hi");
+        }
+      }
+      const core::Status s = m.add_constraint(
+          static_cast<MarkerIndex>(a), static_cast<MarkerIndex>(b), static_cast<float>(mean),
+          static_cast<float>(sd), static_cast<float>(lo), static_cast<float>(hi));
       if (s != core::Status::kOk) {
         fail(name, &node,
              s == core::Status::kFull

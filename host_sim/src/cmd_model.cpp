@@ -29,6 +29,10 @@ void add_model_command(CLI::App& app, int& exit_code) {
                   "Most stable pairs kept per marker");
   cmd->add_option("--cross-constraints-per-marker", a->learn.cross_constraints_per_marker,
                   "Further most stable pairs per marker to markers outside its rigid cluster");
+  cmd->add_option("--range-quantile", a->learn.range_quantile,
+                  "Share of each constraint's distances left out on each side of its range "
+                  "(0 = no range)")
+      ->check(CLI::Range(0.0, 0.5));
   cmd->add_option("--chiralities-per-pair", a->learn.chiralities_per_pair,
                   "Handedness entries kept per close marker pair (0 = none)");
   cmd->callback([a, &exit_code] {

@@ -299,6 +299,12 @@ Status Engine::configure(const MarkerModel& model, const EngineConfig& config) n
       nb.tol_mm = config.constraint_margin_std *
                       std::sqrt(c.std_mm * c.std_mm + 2.0F * model.noise_mm * model.noise_mm) +
                   config.constraint_tol_mm;
+      nb.tol_lo_mm = nb.tol_mm;
+      nb.tol_hi_mm = nb.tol_mm;
+      if (c.has_range()) {
+        nb.tol_lo_mm = std::max(nb.tol_mm, c.mean_mm - c.lo_mm);
+        nb.tol_hi_mm = std::max(nb.tol_mm, c.hi_mm - c.mean_mm);
+      }
       if (!list.full()) {
         (void)list.push_back(nb);
         continue;
@@ -1146,7 +1152,7 @@ float Engine::constraint_score(std::size_t m, const Vec3f& pos, int* checked, fl
     }
     ++n;
     const float d = (pts_[static_cast<std::size_t>(p)] - pos).norm();
-    float e = (d - nb.mean_mm) / nb.tol_mm;
+    float e = nb.misfit(d);
     if ((ref_mask & (1U << k)) != 0U) {
       // The distance as it was at the marker's last trusted sight: a pose held near the end
       // of the model's range (a distance that varies with the gait) is not a broken
@@ -1194,7 +1200,7 @@ float Engine::constraint_misfit(const MarkerFrame& frame, std::size_t m, const V
     if (s.state != MarkerState::kMeasured && s.state != MarkerState::kBlended) {
       continue;
     }
-    const float e = ((s.pos_mm - pos).norm() - nb.mean_mm) / nb.tol_mm;
+    const float e = nb.misfit((s.pos_mm - pos).norm());
     r2 += e * e;
   }
   return r2;
@@ -1296,7 +1302,7 @@ void Engine::check_consistency() noexcept {
         }
         --established_checked;
         const float d = (pts_[static_cast<std::size_t>(tn.point)] - pts_[p]).norm();
-        if (breaks_wide((d - nb.mean_mm) / nb.tol_mm, nb.tol_mm)) {
+        if (breaks_wide(nb.misfit(d), nb.tol_mm)) {
           established_bad -= 1.0F;
         }
       }
@@ -1346,7 +1352,10 @@ void Engine::check_consistency() noexcept {
 float Engine::max_tight_e(std::size_t m, const Vec3f& pos) const noexcept {
   // Asked only for a point the model rejects (check_consistency's second chance): computing
   // it in every constraint_score call cost 2.6k instructions per frame (64 markers + 16
-  // ghosts).
+  // ghosts). In tolerances from std, not from the learned range: the walk's seed 32, the
+  // hidden L.Midfoot.Sup on a reflection 114 mm off, misses L.Heel's distance by 2.4 of them
+  // but by 1.3 of its range's tail (which reaches 30 mm above the mean), and the reflection
+  // was kept for 10 frames (output leakage 0.162 %; nothing else changed on seeds 1-128).
   float worst = 0.0F;
   for (const Neighbor& nb : adj_[m]) {
     const int q = tracks_[nb.other].point;
@@ -1375,7 +1384,7 @@ bool Engine::breaks_grossly(std::size_t m, std::size_t p, int checked) const noe
       continue;
     }
     const auto qp = static_cast<std::size_t>(tn.point);
-    const float e = ((pts_[qp] - pts_[p]).norm() - nb.mean_mm) / nb.tol_mm;
+    const float e = nb.misfit((pts_[qp] - pts_[p]).norm());
     if (std::fabs(e) <= kGrossBreakTol) {
       continue;
     }
@@ -1671,8 +1680,7 @@ void Engine::region_fit(const std::uint8_t* region, const std::int16_t* point_of
       if (point_of[b] < 0 || (region[b] != 0 && b < a)) {
         continue;  // each pair with a region marker once (from its region end)
       }
-      const float e =
-          ((pts_[static_cast<std::size_t>(point_of[b])] - pa).norm() - nb.mean_mm) / nb.tol_mm;
+      const float e = nb.misfit((pts_[static_cast<std::size_t>(point_of[b])] - pa).norm());
       ++*pairs;
       *r2 += e * e;
       *broken += std::fabs(e) > 1.0F ? 1 : 0;
@@ -1692,7 +1700,7 @@ void Engine::reidentify_region() noexcept {
   if (!config_.region_relabel || !model_.has_structure() || scratch_job_) {
     return;
   }
-  // |d - mean| > tol (on squared distances).
+  // d outside [mean - tol_lo, mean + tol_hi] (on squared distances).
   const auto breaks = [this](std::size_t a, const Neighbor& nb) {
     const int pa = tracks_[a].point;
     const int pb = tracks_[nb.other].point;
@@ -1701,8 +1709,8 @@ void Engine::reidentify_region() noexcept {
     }
     const float d2 =
         (pts_[static_cast<std::size_t>(pb)] - pts_[static_cast<std::size_t>(pa)]).squaredNorm();
-    const float hi = nb.mean_mm + nb.tol_mm;
-    const float lo = std::max(nb.mean_mm - nb.tol_mm, 0.0F);
+    const float hi = nb.mean_mm + nb.tol_hi_mm;
+    const float lo = std::max(nb.mean_mm - nb.tol_lo_mm, 0.0F);
     return d2 > hi * hi || d2 < lo * lo;
   };
   // A group: the measured markers joined by distances broken now to one that has broken
@@ -1773,8 +1781,8 @@ void Engine::reidentify_region() noexcept {
       }
       for (const Neighbor& nb : adj_[h]) {
         const int pb = tracks_[nb.other].point;
-        if (pb >= 0 && std::fabs((pts_[static_cast<std::size_t>(pb)] - c.pos_mm).norm() -
-                                 nb.mean_mm) <= nb.tol_mm) {
+        if (pb >= 0 &&
+            std::fabs(nb.misfit((pts_[static_cast<std::size_t>(pb)] - c.pos_mm).norm())) <= 1.0F) {
           group[h] = 1;
           hidden = true;
           break;
@@ -2083,7 +2091,7 @@ float Engine::pair_misfit(std::size_t m, const Vec3f& pos, std::size_t skip, int
     if (p < 0 || nb.other == skip) {
       continue;
     }
-    const float e = ((pts_[static_cast<std::size_t>(p)] - pos).norm() - nb.mean_mm) / nb.tol_mm;
+    const float e = nb.misfit((pts_[static_cast<std::size_t>(p)] - pos).norm());
     r2 += e * e;
     ++c;
     if (broken != nullptr && std::fabs(e) > 1.0F) {

@@ -48,17 +48,33 @@ Status MarkerModel::add_cluster(const MarkerIndex* members, const Vec3f* layout_
   return clusters.push_back(c);
 }
 
-Status MarkerModel::add_constraint(MarkerIndex a, MarkerIndex b, float mean_mm,
-                                   float std_mm) noexcept {
-  if (a >= marker_count || b >= marker_count || a == b || !(mean_mm > 0.0F) || !(std_mm > 0.0F) ||
-      !std::isfinite(mean_mm) || !std::isfinite(std_mm)) {
-    return Status::kInvalidArgument;
+namespace {
+
+bool constraint_ok(const DistanceConstraint& c, std::size_t marker_count) noexcept {
+  if (c.a >= marker_count || c.b >= marker_count || c.a == c.b || !(c.mean_mm > 0.0F) ||
+      !(c.std_mm > 0.0F) || !std::isfinite(c.mean_mm) || !std::isfinite(c.std_mm)) {
+    return false;
   }
+  if (c.lo_mm == 0.0F && c.hi_mm == 0.0F) {
+    return true;  // no range
+  }
+  return c.lo_mm >= 0.0F && c.lo_mm <= c.mean_mm && c.mean_mm <= c.hi_mm && std::isfinite(c.hi_mm);
+}
+
+}  // namespace
+
+Status MarkerModel::add_constraint(MarkerIndex a, MarkerIndex b, float mean_mm, float std_mm,
+                                   float lo_mm, float hi_mm) noexcept {
   DistanceConstraint c;
   c.a = a;
   c.b = b;
   c.mean_mm = mean_mm;
   c.std_mm = std_mm;
+  c.lo_mm = lo_mm;
+  c.hi_mm = hi_mm;
+  if (!constraint_ok(c, marker_count)) {
+    return Status::kInvalidArgument;
+  }
   return constraints.push_back(c);
 }
 
@@ -107,8 +123,7 @@ Status MarkerModel::validate() const noexcept {
     }
   }
   for (const DistanceConstraint& c : constraints) {
-    if (c.a >= marker_count || c.b >= marker_count || c.a == c.b || !(c.mean_mm > 0.0F) ||
-        !(c.std_mm > 0.0F)) {
+    if (!constraint_ok(c, marker_count)) {
       return Status::kInvalidArgument;
     }
   }

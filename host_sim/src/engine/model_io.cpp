@@ -53,6 +53,29 @@ double estimate_noise_mm(const Recording& r, const std::vector<std::size_t>& col
   return std::clamp(med / 0.6745 / std::sqrt(1.5), 0.1, 5.0);
 }
 
+// The distance between columns a and b in every frame of [f0, f1) where both are present.
+std::vector<double> pair_distances(const Recording& r, std::size_t a, std::size_t b, std::size_t f0,
+                                   std::size_t f1) {
+  std::vector<double> d;
+  for (std::size_t f = f0; f < f1; ++f) {
+    if (r.has(f, a) && r.has(f, b)) {
+      d.push_back(static_cast<double>((r.pos(f, b) - r.pos(f, a)).norm()));
+    }
+  }
+  return d;
+}
+
+// The q-quantile of the sorted values v (0 <= q <= 1), linear between order statistics.
+double quantile_of_sorted(const std::vector<double>& v, double q) {
+  if (v.empty()) {
+    return 0.0;
+  }
+  const double pos = std::clamp(q, 0.0, 1.0) * static_cast<double>(v.size() - 1);
+  const auto k = static_cast<std::size_t>(pos);
+  const double frac = pos - static_cast<double>(k);
+  return k + 1 < v.size() ? v[k] + frac * (v[k + 1] - v[k]) : v[k];
+}
+
 }  // namespace
 
 MarkerModel names_only_model(const Recording& r, float noise_mm) {
@@ -387,9 +410,18 @@ MarkerModel learn_model(const Recording& r, const LearnOptions& o) {
       if (chosen[i * n + j] == 0) {
         continue;
       }
+      const float mean = stats[i * n + j].mean_mm();
       const float sd = std::max(stats[i * n + j].std_mm(), 0.05F);
-      if (m.add_constraint(static_cast<MarkerIndex>(i), static_cast<MarkerIndex>(j),
-                           stats[i * n + j].mean_mm(), sd) != core::Status::kOk) {
+      float lo = 0.0F;
+      float hi = 0.0F;
+      if (o.range_quantile > 0.0) {
+        std::vector<double> d = pair_distances(r, cols[i], cols[j], f0, f1);
+        std::sort(d.begin(), d.end());
+        lo = std::min(static_cast<float>(quantile_of_sorted(d, o.range_quantile)), mean);
+        hi = std::max(static_cast<float>(quantile_of_sorted(d, 1.0 - o.range_quantile)), mean);
+      }
+      if (m.add_constraint(static_cast<MarkerIndex>(i), static_cast<MarkerIndex>(j), mean, sd, lo,
+                           hi) != core::Status::kOk) {
         break;  // capacity: the most stable pairs of the first markers are kept
       }
     }

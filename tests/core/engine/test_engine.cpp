@@ -139,7 +139,8 @@ struct Run {
 };
 
 // The scene of axis_skin(s_std_mm, false), anonymous points: S followed for 40 frames (every
-// frame checked), then hidden for `hidden_frames` frames.
+// frame checked), then hidden for `hidden_frames` frames. With range_hi_mm > 0 the model's
+// distances from S to the anchors carry a learned range [range_lo_mm, range_hi_mm].
 struct AxisRun {
   AxisSkin sc;
   Run r;
@@ -147,9 +148,17 @@ struct AxisRun {
   std::vector<Vec3f> pos;
 };
 
-std::unique_ptr<AxisRun> axis_run(float s_std_mm, int hidden_frames) {
+std::unique_ptr<AxisRun> axis_run(float s_std_mm, int hidden_frames, float range_lo_mm = 0.0F,
+                                  float range_hi_mm = 0.0F) {
   auto a = std::make_unique<AxisRun>();
   a->sc = axis_skin(s_std_mm, false);
+  for (auto& c : a->sc.model.constraints) {
+    if (c.b == 4) {
+      c.lo_mm = range_lo_mm;
+      c.hi_mm = range_hi_mm;
+    }
+  }
+  REQUIRE(a->sc.model.validate() == core::Status::kOk);
   REQUIRE(a->r.engine->configure(a->sc.model, config200()) == core::Status::kOk);
   a->fb.ids.assign(5, 0);  // anonymous: geometry only
   a->pos = a->sc.anchors;
@@ -176,6 +185,17 @@ TEST_CASE("model validation rejects bad structure", "[engine][model]") {
   CHECK(m.add_constraint(0, 5, 10.0F, 1.0F) == core::Status::kInvalidArgument);
   CHECK(m.add_constraint(0, 1, -1.0F, 1.0F) == core::Status::kInvalidArgument);
   CHECK(m.add_constraint(0, 1, 10.0F, 1.0F) == core::Status::kOk);
+  // A learned range must hold the mean: 0 <= lo <= mean <= hi (both 0: none).
+  CHECK(m.add_constraint(1, 2, 10.0F, 1.0F, 11.0F, 14.0F) == core::Status::kInvalidArgument);
+  CHECK(m.add_constraint(1, 2, 10.0F, 1.0F, 8.0F, 9.0F) == core::Status::kInvalidArgument);
+  CHECK(m.add_constraint(1, 2, 10.0F, 1.0F, -1.0F, 12.0F) == core::Status::kInvalidArgument);
+  CHECK(m.add_constraint(1, 2, 10.0F, 1.0F, 8.0F, 0.0F) == core::Status::kInvalidArgument);
+  CHECK(m.add_constraint(1, 2, 10.0F, 1.0F, 0.0F, 12.0F) == core::Status::kOk);
+  CHECK(m.constraints.back().has_range());
+  CHECK_FALSE(m.constraints[0].has_range());
+  m.constraints.back().lo_mm = 10.5F;  // a hand-edited model: validate() sees it
+  CHECK(m.validate() == core::Status::kInvalidArgument);
+  m.constraints.back().lo_mm = 9.0F;
   const core::engine::MarkerIndex two[] = {0, 1};
   const Vec3f lay[] = {Vec3f(0, 0, 0), Vec3f(1, 0, 0), Vec3f(0, 1, 0)};
   CHECK(m.add_cluster(two, lay, 2) == core::Status::kInvalidArgument);
@@ -1375,6 +1395,43 @@ TEST_CASE("a re-acquired marker followed frame by frame is judged by its broken 
     for (int k = 0; k < 4; ++k) {
       a->r.step(a->fb, a->pos);
       INFO("held frame " << k);
+      CHECK(a->r.engine->assigned_point(4) < 0);
+    }
+  }
+}
+
+TEST_CASE("a re-acquired marker is judged against the range its distances kept in the trial",
+          "[engine][consistency][model]") {
+  // The scene of the test above, S's four distances of 50 mm (tolerance 7.6 mm) learned with
+  // the range [49, 66] mm: in the trial S moved away from the anchors by up to 16 mm (a heavy
+  // tail on one side: a hand at a racquet's impact), never towards them. Drifting 12 mm away
+  // from A0 and A1 (e = 1.6 against the tolerance, 0.75 against the range) S keeps its point;
+  // 11.4 mm towards them (e = -1.5: below the range the tolerance holds) it is dropped, as in
+  // the test above without a range.
+  const bool away = GENERATE(true, false);
+  INFO((away ? "away from the anchors" : "towards them"));
+  auto a = axis_run(2.0F, 3, 49.0F, 66.0F);
+  a->fb.hidden[4] = false;
+  for (int k = 0; k < 3; ++k) {
+    a->r.step(a->fb, a->pos);
+    REQUIRE(a->r.correct(4));
+  }
+  const Vec3f start = a->pos[4];
+  const Vec3f end = a->sc.base + (away ? Vec3f(-11, -11, 0) : Vec3f(14, 14, 0));
+  for (int k = 1; k <= 12; ++k) {
+    a->pos[4] = start + (end - start) * (static_cast<float>(k) / 12.0F);
+    a->r.step(a->fb, a->pos);
+    if (away) {
+      INFO("drift frame " << k);
+      CHECK(a->r.correct(4));
+    }
+  }
+  for (int k = 0; k < 4; ++k) {
+    a->r.step(a->fb, a->pos);
+    INFO("held frame " << k);
+    if (away) {
+      CHECK(a->r.correct(4));
+    } else {
       CHECK(a->r.engine->assigned_point(4) < 0);
     }
   }

@@ -102,6 +102,16 @@ Recording bar_recording() {
   return r;
 }
 
+// The message a model text is rejected with, "no error" when it loads.
+std::string model_error(const std::string& text, const char* name) {
+  try {
+    (void)engine::model_from_toml(text, name);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
 bool has_chirality(const core::engine::MarkerModel& m, const char* a, const char* b, const char* c,
                    const char* d) {
   const auto is = [&](std::size_t i, const char* n) { return engine::marker_name(m, i) == n; };
@@ -135,14 +145,7 @@ TEST_CASE("model learning keeps the handedness of a bar and its neighbours", "[h
   const std::string head =
       "format = \"gapless-model\"\nversion = 1\nnoise_mm = 1.0\nmarkers = [\"A\", \"B\", \"C\", "
       "\"D\"]\n[[chirality]]\na = \"A\"\nb = \"B\"\nc = \"C\"\n";
-  const auto error_of = [](const std::string& t) {
-    try {
-      (void)engine::model_from_toml(t, "c.toml");
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
+  const auto error_of = [](const std::string& t) { return model_error(t, "c.toml"); };
   CHECK(error_of(head + "d = \"D\"\nsign = 1\nmin_abs = 0.1\n") == "no error");
   CHECK(error_of(head + "d = \"Q\"\nsign = 1\nmin_abs = 0.1\n").find("c.toml:9:") == 0);
   CHECK(error_of(head + "d = \"D\"\nsign = 0\nmin_abs = 0.1\n").find("'sign' must be 1 or -1") !=
@@ -155,6 +158,54 @@ TEST_CASE("model learning keeps the handedness of a bar and its neighbours", "[h
   engine::LearnOptions none;
   none.chiralities_per_pair = 0;
   CHECK(engine::learn_model(bar_recording(), none).chiralities.empty());
+}
+
+TEST_CASE("model learning keeps each distance's range and the model file keeps it",
+          "[host][model]") {
+  // In the bar's trial C sits at y = 100 + 15 sin(2t) from A-B's middle, so A-C spans
+  // sqrt(45^2 + 85^2) = 96.2 mm to sqrt(45^2 + 115^2) = 123.5 mm; the sine dwells at its
+  // extremes, so the 0.5th and 99.5th percentiles lie within 0.1 mm of them.
+  const core::engine::MarkerModel m = engine::learn_model(bar_recording());
+  const core::engine::DistanceConstraint* ac = nullptr;
+  for (const auto& c : m.constraints) {
+    const std::string a = engine::marker_name(m, c.a);
+    const std::string b = engine::marker_name(m, c.b);
+    if ((a == "A" && b == "C") || (a == "C" && b == "A")) {
+      ac = &c;
+    }
+    CHECK(c.has_range());
+    CHECK(c.lo_mm <= c.mean_mm);
+    CHECK(c.mean_mm <= c.hi_mm);
+  }
+  REQUIRE(ac != nullptr);
+  CHECK(ac->lo_mm == Approx(std::sqrt(45.0 * 45.0 + 85.0 * 85.0)).margin(0.1));
+  CHECK(ac->hi_mm == Approx(std::sqrt(45.0 * 45.0 + 115.0 * 115.0)).margin(0.1));
+  const std::string text = engine::model_to_toml(m);
+  const core::engine::MarkerModel back = engine::model_from_toml(text, "bar.toml");
+  REQUIRE(back.constraints.size() == m.constraints.size());
+  for (std::size_t k = 0; k < m.constraints.size(); ++k) {
+    CHECK(back.constraints[k].lo_mm == Approx(m.constraints[k].lo_mm).margin(1e-3));
+    CHECK(back.constraints[k].hi_mm == Approx(m.constraints[k].hi_mm).margin(1e-3));
+  }
+  CHECK(engine::model_to_toml(back) == text);
+  // Without a range (range_quantile 0, or a file written before ranges) none is kept.
+  engine::LearnOptions none;
+  none.range_quantile = 0.0;
+  const core::engine::MarkerModel plain = engine::learn_model(bar_recording(), none);
+  CHECK_FALSE(plain.constraints[0].has_range());
+  CHECK(engine::model_to_toml(plain).find("range_mm = [") == std::string::npos);
+  const auto error_of = [](const std::string& t) { return model_error(t, "r.toml"); };
+  const std::string head =
+      "format = \"gapless-model\"\nversion = 1\nnoise_mm = 1.0\nmarkers = [\"A\", \"B\"]\n"
+      "[[constraint]]\na = \"A\"\nb = \"B\"\nmean_mm = 10.0\nstd_mm = 1.0\n";
+  CHECK(error_of(head) == "no error");
+  CHECK(error_of(head + "range_mm = [8.0, 14.0]\n") == "no error");
+  CHECK(error_of(head + "range_mm = [11.0, 14.0]\n").find("r.toml:10:") == 0);
+  CHECK(error_of(head + "range_mm = [11.0, 14.0]\n").find("0 <= lo <= mean_mm <= hi") !=
+        std::string::npos);
+  CHECK(error_of(head + "range_mm = 12.0\n").find("must be [lo, hi]") != std::string::npos);
+  CHECK(error_of(head + "range_mm = [8.0]\n").find("must be [lo, hi]") != std::string::npos);
+  CHECK(error_of(head + "range_mm = [8.0, \"x\"]\n").find("must be a number") != std::string::npos);
 }
 
 TEST_CASE("fault profiles: defaults, overrides, unknown keys", "[host][sim]") {

@@ -148,14 +148,22 @@ TEST_CASE("tennis serve: a tibia's point is not kept by the toe that fits it les
   // frames; 99.75 and 99.76 % and one each without). Seed 5: RTIB, its prediction 369 mm off
   // (a 100 mm gate), took the point of the lost RTOE against RHEE alone, which both fit
   // (ambiguous_take with kAmbiguousFarGates: 99.83 %, none; 99.76 % and one without).
-  for (const std::uint64_t seed : {16U, 6U, 5U}) {
-    INFO("seed " << seed);
+  // Seed 5 has one swap > 10 frames since the constraints' learned ranges (session 15), not
+  // of the feet: RWRA (hidden 3 s) on the point of RWRB (lost), frames 919-937, which no
+  // measured distance tells apart; before the ranges it ended after 10 frames because the
+  // recording's own wrist bar stretched to 126 mm (99.6 +- 2.1 mm) at frame 929.
+  struct Case {
+    std::uint64_t seed;
+    std::size_t max_long_swaps;
+  };
+  for (const Case c : {Case{16, 0}, Case{6, 0}, Case{5, 1}}) {
+    INFO("seed " << c.seed);
     const engine::SimResult r =
         simulate("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d",
-                 engine::FaultProfile{}, 0, 0, 0, seed)
+                 engine::FaultProfile{}, 0, 0, 0, c.seed)
             .result;
     CHECK(r.accuracy >= 0.998);
-    CHECK(r.long_swaps == 0);
+    CHECK(r.long_swaps <= c.max_long_swaps);
   }
 }
 

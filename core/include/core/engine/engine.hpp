@@ -291,7 +291,15 @@ class Engine {
     MarkerIndex other = 0;
     float mean_mm = 0.0F;
     float std_mm = 0.0F;
-    float tol_mm = 0.0F;
+    float tol_mm = 0.0F;  // from std and noise: tight or loose (kTightTolMm)
+    // The tolerance below and above the mean: tol_mm, or out to the learned range where it
+    // reaches farther (a distance's heavy tail).
+    float tol_lo_mm = 0.0F;
+    float tol_hi_mm = 0.0F;
+    /// The distance d's deviation from the mean in tolerances of its side.
+    [[nodiscard]] float misfit(float d) const noexcept {
+      return (d - mean_mm) / (d < mean_mm ? tol_lo_mm : tol_hi_mm);
+    }
   };
 
   void time_update(int advance) noexcept;

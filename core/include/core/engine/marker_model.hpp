@@ -1,8 +1,8 @@
 // MarkerModel: what the engine knows about the marker set before it sees a frame: names, rigid
 // clusters (>= 3 markers on one segment with a reference layout), pairwise distance constraints
-// (mean, std), chiralities (the handedness of four markers) and the measurement noise level.
-// Learned on the host (`gapless model`), stored as TOML (docs/MODEL_FORMAT.md), copied into
-// the engine at configure time.
+// (mean, std, learned range), chiralities (the handedness of four markers) and the measurement
+// noise level. Learned on the host (`gapless model`), stored as TOML (docs/MODEL_FORMAT.md),
+// copied into the engine at configure time.
 // Callers: core::engine::Engine, host_sim model learning / TOML I/O, tests.
 // Cost: fixed capacity, no heap; add_* are O(1), validate() O(size of the model).
 // Units: mm.
@@ -46,6 +46,13 @@ struct DistanceConstraint {
   MarkerIndex b = 0;
   float mean_mm = 0.0F;
   float std_mm = 0.0F;
+  /// The range the distance kept in the trial learned from, its tails left out (model
+  /// learning: the 0.5th and 99.5th percentiles); 0 and 0 when unknown. A distance with a
+  /// heavy tail (a hand marker at a racquet's impact, a foot at the edge of a sprint's
+  /// capture) is tolerated out to the range on that side, not only to a multiple of std.
+  float lo_mm = 0.0F;
+  float hi_mm = 0.0F;
+  [[nodiscard]] bool has_range() const noexcept { return hi_mm > 0.0F; }
 };
 
 /// Handedness of four markers: the signed volume (b - a) x (c - a) . (d - a), divided by the
@@ -84,9 +91,10 @@ struct MarkerModel {
   /// layout (any frame: it is re-centred). kInvalidArgument / kFull otherwise.
   [[nodiscard]] Status add_cluster(const MarkerIndex* members, const Vec3f* layout_mm,
                                    std::size_t n) noexcept;
-  /// Appends a constraint between two distinct markers, mean > 0, std > 0.
-  [[nodiscard]] Status add_constraint(MarkerIndex a, MarkerIndex b, float mean_mm,
-                                      float std_mm) noexcept;
+  /// Appends a constraint between two distinct markers, mean > 0, std > 0, and optionally
+  /// its learned range (0 <= lo <= mean <= hi; both 0 = none).
+  [[nodiscard]] Status add_constraint(MarkerIndex a, MarkerIndex b, float mean_mm, float std_mm,
+                                      float lo_mm = 0.0F, float hi_mm = 0.0F) noexcept;
   /// Appends a chirality of four distinct markers, 0 < min_abs <= 1, sign +1 or -1.
   [[nodiscard]] Status add_chirality(const Chirality& c) noexcept;
   /// Everything in range and consistent (used after a hand-edited file was loaded).

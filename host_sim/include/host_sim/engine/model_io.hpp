@@ -31,6 +31,9 @@ struct LearnOptions {
   /// Further constraints per marker to markers outside its rigid cluster (the most stable).
   std::size_t cross_constraints_per_marker = 4;
   double constraint_std_max_mm = 25.0;
+  /// Each constraint's range (range_mm) leaves out this share of the trial's distances on
+  /// each side (0.005: the 0.5th and 99.5th percentiles); 0 = no range (std only).
+  double range_quantile = 0.005;
   /// Pairs seen together in fewer than this share of the frames are ignored.
   double min_covisible_share = 0.5;
   /// Chiralities: for each constrained pair closer than this (mean), the quadruples with two
