@@ -92,9 +92,12 @@ int main(int argc, char** argv) {
         const float tol = sp.margin_std * std::sqrt(c.std_mm * c.std_mm +
                                                     2.0F * model.noise_mm * model.noise_mm) +
                           sp.tol_mm;
+        // Out to the learned range where it reaches farther, as in the identifier.
+        const float below = c.has_range() ? std::min(c.mean_mm - tol, c.lo_mm) : c.mean_mm - tol;
+        const float above = c.has_range() ? std::max(c.mean_mm + tol, c.hi_mm) : c.mean_mm + tol;
         const float d =
             (pts[static_cast<std::size_t>(pa)] - pts[static_cast<std::size_t>(pb)]).norm();
-        broken += std::fabs(d - c.mean_mm) > tol ? 1 : 0;
+        broken += d < below || d > above ? 1 : 0;
       }
       std::vector<std::int16_t> pom(model.marker_count, -1);
       const auto t0 = std::chrono::steady_clock::now();

@@ -31,6 +31,12 @@ Status ScratchIdentifier::configure(const MarkerModel* model,
       nb.tol_mm = params.margin_std *
                       std::sqrt(c.std_mm * c.std_mm + 2.0F * model->noise_mm * model->noise_mm) +
                   params.tol_mm;
+      nb.tol_lo_mm = nb.tol_mm;
+      nb.tol_hi_mm = nb.tol_mm;
+      if (c.has_range()) {
+        nb.tol_lo_mm = std::max(nb.tol_mm, c.mean_mm - c.lo_mm);
+        nb.tol_hi_mm = std::max(nb.tol_mm, c.hi_mm - c.mean_mm);
+      }
       if (!list.full()) {
         (void)list.push_back(nb);
         continue;
@@ -105,6 +111,11 @@ void ScratchIdentifier::begin(const Vec3f* anchor_mm, const std::uint8_t* anchor
     pts_[p] = points[p];
   }
   allow_fresh_ = allow_fresh;
+  // The learned ranges count only in a search from scratch: in an anchored one (a candidate
+  // track or a group labeled among measured markers) they let the serve's hidden RWRA take
+  // RWRB's point at an impact (seed 4) and RFIN RUPA's (seed 19), 11-17 frames each
+  // (session 15: the serve +0.008 points, one more seed with a swap > 10 frames).
+  ranged_ = anchored == nullptr;
   Bits all{};
   for (std::size_t p = 0; p < npts_; ++p) {
     all[p / 64] |= std::uint64_t{1} << (p % 64);
@@ -317,7 +328,7 @@ void ScratchIdentifier::narrow(std::size_t n, const Neighbor& nb, const Vec3f& a
       ++work_;
       const std::size_t q = w * 64 + static_cast<std::size_t>(b);
       const float dist = (pts_[q] - at).norm();
-      if (std::fabs(dist - nb.mean_mm) > nb.tol_mm) {
+      if (std::fabs(nb.misfit(dist, ranged_)) > 1.0F) {
         d[w] &= ~(std::uint64_t{1} << b);
       }
     }
@@ -376,7 +387,7 @@ float ScratchIdentifier::residual(std::size_t m, std::size_t p) noexcept {
     if (!known(nb.other)) {
       continue;
     }
-    const float e = ((pts_[p] - pos_of(nb.other)).norm() - nb.mean_mm) / nb.tol_mm;
+    const float e = nb.misfit((pts_[p] - pos_of(nb.other)).norm(), ranged_);
     r2 += e * e;
   }
   work_ += static_cast<std::uint32_t>(adj_[m].size());

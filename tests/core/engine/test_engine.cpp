@@ -1213,6 +1213,59 @@ TEST_CASE("scratch search from scratch over an open mask labels only the open ma
   }
 }
 
+TEST_CASE("scratch search tolerates a distance out to its learned range",
+          "[engine][scratch][model]") {
+  // Body A's marker 0 sits 8 mm further out from its three mates than the model's layout (a
+  // skin marker at the end of its range), so its distances miss their means by more than the
+  // tolerance from std (0.5 mm std: 3.5 mm). With each of them learned over a range reaching
+  // 12 mm above the mean the search labels all eight markers; without, marker 0 is not
+  // labeled with its point.
+  const bool with_range = GENERATE(true, false);
+  INFO((with_range ? "with the range" : "std only"));
+  const Scene s = two_bodies();
+  core::engine::MarkerModel model = model_of(s, false, true);
+  if (with_range) {
+    for (auto& c : model.constraints) {
+      if (c.a == 0 || c.b == 0) {
+        c.lo_mm = c.mean_mm - 1.0F;
+        c.hi_mm = c.mean_mm + 12.0F;
+      }
+    }
+  }
+  REQUIRE(model.validate() == core::Status::kOk);
+  std::vector<Vec3f> pos = s.positions(3);
+  const Vec3f mates = (pos[1] + pos[2] + pos[3]) / 3.0F;
+  pos[0] += 8.0F * (pos[0] - mates).normalized();
+  int stretched = 0;
+  for (std::size_t k = 1; k < 4; ++k) {
+    const float grown =
+        (pos[0] - pos[k]).norm() - (s.bodies[0].local[0] - s.bodies[0].local[k]).norm();
+    stretched += grown > 3.6F ? 1 : 0;
+    CHECK(grown < 11.0F);
+  }
+  REQUIRE(stretched >= 2);
+  std::vector<Vec3f> pts = pos;
+  std::mt19937 rng(5);
+  std::shuffle(pts.begin(), pts.end(), rng);
+  auto id = std::make_unique<core::engine::ScratchIdentifier>();
+  REQUIRE(id->configure(&model, core::engine::ScratchParams{}) == core::Status::kOk);
+  std::array<std::int16_t, core::kMaxMarkers> pom{};
+  const auto r = id->identify(nullptr, nullptr, pts.data(), pts.size(), true, 200000, pom.data());
+  const auto on_own = [&](std::size_t m) {
+    return pom[m] >= 0 && (pts[static_cast<std::size_t>(pom[m])] - pos[m]).norm() < 1e-3F;
+  };
+  for (std::size_t m = 1; m < 8; ++m) {
+    INFO("marker " << m);
+    CHECK(on_own(m));
+  }
+  if (with_range) {
+    CHECK(r.labeled == 8);
+    CHECK(on_own(0));
+  } else {
+    CHECK_FALSE(on_own(0));
+  }
+}
+
 TEST_CASE("scratch search run in small quanta gives the one-shot labeling", "[engine][scratch]") {
   // Three bodies of 7 markers with loose distances (many partial fits: a search that needs
   // its branch and bound) plus ghosts, points shuffled. begin() + run(quantum) repeated, as

@@ -85,6 +85,13 @@ class ScratchIdentifier {
     MarkerIndex other = 0;
     float mean_mm = 0.0F;
     float tol_mm = 0.0F;
+    float tol_lo_mm = 0.0F;
+    float tol_hi_mm = 0.0F;
+    /// d's deviation from the mean in tolerances: of its side of the learned range when
+    /// `ranged` (where wider than the tolerance from std), else from std.
+    [[nodiscard]] float misfit(float d, bool ranged) const noexcept {
+      return (d - mean_mm) / (!ranged ? tol_mm : d < mean_mm ? tol_lo_mm : tol_hi_mm);
+    }
   };
   struct TrailEntry {
     std::uint8_t marker = 0;
@@ -144,6 +151,7 @@ class ScratchIdentifier {
   std::array<Vec3f, kMaxPoints> pts_{};
   std::size_t npts_ = 0;
   bool allow_fresh_ = false;
+  bool ranged_ = true;  // the learned ranges count (a search from scratch, not an anchored one)
   std::array<std::int16_t, kMaxMarkers> cur_{};
   std::array<std::int16_t, kMaxMarkers> best_{};
   std::array<std::int16_t, kMaxMarkers> final_{};
