@@ -417,8 +417,10 @@ MarkerModel learn_model(const Recording& r, const LearnOptions& o) {
       if (o.range_quantile > 0.0) {
         std::vector<double> d = pair_distances(r, cols[i], cols[j], f0, f1);
         std::sort(d.begin(), d.end());
-        lo = std::min(static_cast<float>(quantile_of_sorted(d, o.range_quantile)), mean);
-        hi = std::max(static_cast<float>(quantile_of_sorted(d, 1.0 - o.range_quantile)), mean);
+        if (!d.empty()) {  // a usable pair was seen together in >= 3 frames
+          lo = std::min(static_cast<float>(quantile_of_sorted(d, o.range_quantile)), mean);
+          hi = std::max(static_cast<float>(quantile_of_sorted(d, 1.0 - o.range_quantile)), mean);
+        }
       }
       if (m.add_constraint(static_cast<MarkerIndex>(i), static_cast<MarkerIndex>(j), mean, sd, lo,
                            hi) != core::Status::kOk) {
