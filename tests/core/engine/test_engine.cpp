@@ -174,6 +174,39 @@ std::unique_ptr<AxisRun> axis_run(float s_std_mm, int hidden_frames, float range
   return a;
 }
 
+// S, hidden by axis_run, shown again where it was for 3 frames: re-acquired, provisional.
+void reacquire(AxisRun& a) {
+  a.fb.hidden[4] = false;
+  for (int k = 0; k < 3; ++k) {
+    a.r.step(a.fb, a.pos);
+    REQUIRE(a.r.correct(4));
+  }
+}
+
+// S moves in a straight line from where it is to `end` over `frames` frames, then stays there
+// for `hold` frames. With `kept` it holds its own point in every one of those frames, else it
+// has no point in the held frames (dropped).
+void drift_then_hold(AxisRun& a, const Vec3f& end, int frames, int hold, bool kept) {
+  const Vec3f start = a.pos[4];
+  for (int k = 1; k <= frames; ++k) {
+    a.pos[4] = start + (end - start) * (static_cast<float>(k) / static_cast<float>(frames));
+    a.r.step(a.fb, a.pos);
+    if (kept) {
+      INFO("drift frame " << k);
+      CHECK(a.r.correct(4));
+    }
+  }
+  for (int k = 0; k < hold; ++k) {
+    a.r.step(a.fb, a.pos);
+    INFO("held frame " << k);
+    if (kept) {
+      CHECK(a.r.correct(4));
+    } else {
+      CHECK(a.r.engine->assigned_point(4) < 0);
+    }
+  }
+}
+
 }  // namespace
 
 TEST_CASE("model validation rejects bad structure", "[engine][model]") {
@@ -1418,38 +1451,13 @@ TEST_CASE("a re-acquired marker followed frame by frame is judged by its broken 
   // through a wide gate may have (0.5), more than the distances of its last trusted sight
   // excuse (1.0). The point continues S's own track inside its prediction's error gate: kept.
   auto a = axis_run(2.0F, 3);
-  a->fb.hidden[4] = false;
-  for (int k = 0; k < 3; ++k) {
-    a->r.step(a->fb, a->pos);
-    REQUIRE(a->r.correct(4));
-  }
-  const auto drift_to = [&](const Vec3f& end, int frames, bool check) {
-    const Vec3f start = a->pos[4];
-    for (int k = 1; k <= frames; ++k) {
-      a->pos[4] = start + (end - start) * (static_cast<float>(k) / static_cast<float>(frames));
-      a->r.step(a->fb, a->pos);
-      if (check) {
-        INFO("drift frame " << k);
-        CHECK(a->r.correct(4));
-      }
-    }
-  };
-  const Vec3f stretched = a->sc.base + Vec3f(-16, 0, 0);
+  reacquire(*a);
   SECTION("one distance broken, a high mean residual: still S") {
-    drift_to(stretched, 12, true);
-    for (int k = 0; k < 4; ++k) {  // 19 frames after the re-acquisition: still provisional
-      a->r.step(a->fb, a->pos);
-      INFO("held frame " << k);
-      CHECK(a->r.correct(4));
-    }
+    // 19 frames after the re-acquisition: still provisional
+    drift_then_hold(*a, a->sc.base + Vec3f(-16, 0, 0), 12, 4, true);
   }
   SECTION("two of the four distances broken: dropped, as a swap onto a neighbour's point") {
-    drift_to(a->sc.base + Vec3f(-11, -11, 0), 12, false);  // d(A0), d(A1) e ~ 1.6
-    for (int k = 0; k < 4; ++k) {
-      a->r.step(a->fb, a->pos);
-      INFO("held frame " << k);
-      CHECK(a->r.engine->assigned_point(4) < 0);
-    }
+    drift_then_hold(*a, a->sc.base + Vec3f(-11, -11, 0), 12, 4, false);  // d(A0), d(A1) e ~ 1.6
   }
 }
 
@@ -1464,30 +1472,8 @@ TEST_CASE("a re-acquired marker is judged against the range its distances kept i
   const bool away = GENERATE(true, false);
   INFO((away ? "away from the anchors" : "towards them"));
   auto a = axis_run(2.0F, 3, 49.0F, 66.0F);
-  a->fb.hidden[4] = false;
-  for (int k = 0; k < 3; ++k) {
-    a->r.step(a->fb, a->pos);
-    REQUIRE(a->r.correct(4));
-  }
-  const Vec3f start = a->pos[4];
-  const Vec3f end = a->sc.base + (away ? Vec3f(-11, -11, 0) : Vec3f(14, 14, 0));
-  for (int k = 1; k <= 12; ++k) {
-    a->pos[4] = start + (end - start) * (static_cast<float>(k) / 12.0F);
-    a->r.step(a->fb, a->pos);
-    if (away) {
-      INFO("drift frame " << k);
-      CHECK(a->r.correct(4));
-    }
-  }
-  for (int k = 0; k < 4; ++k) {
-    a->r.step(a->fb, a->pos);
-    INFO("held frame " << k);
-    if (away) {
-      CHECK(a->r.correct(4));
-    } else {
-      CHECK(a->r.engine->assigned_point(4) < 0);
-    }
-  }
+  reacquire(*a);
+  drift_then_hold(*a, a->sc.base + (away ? Vec3f(-11, -11, 0) : Vec3f(14, 14, 0)), 12, 4, away);
 }
 
 TEST_CASE("an established marker followed frame by frame breaks a loose distance only far off",
@@ -1502,25 +1488,10 @@ TEST_CASE("an established marker followed frame by frame breaks a loose distance
   const bool loose = GENERATE(true, false);
   INFO((loose ? "loose constraints" : "tight constraints"));
   auto a = axis_run(loose ? 8.0F : 2.0F, 0);
-  const Vec3f dir = Vec3f(-1, -1, -1).normalized();
   const int frames = loose ? 25 : 8;
-  for (int k = 1; k <= frames; ++k) {
-    a->pos[4] = a->sc.base + dir * (2.0F * static_cast<float>(k));
-    a->r.step(a->fb, a->pos);
-    if (loose) {
-      INFO("frame " << k << " of the motion");
-      CHECK(a->r.correct(4));
-    }
-  }
-  for (int k = 0; k < 5; ++k) {
-    a->r.step(a->fb, a->pos);
-    INFO("held frame " << k);
-    if (loose) {
-      CHECK(a->r.correct(4));
-    } else {
-      CHECK(a->r.engine->assigned_point(4) < 0);
-    }
-  }
+  const Vec3f end =
+      a->sc.base + Vec3f(-1, -1, -1).normalized() * (2.0F * static_cast<float>(frames));
+  drift_then_hold(*a, end, frames, 5, loose);
 }
 
 TEST_CASE("a marker that took a reflection nearer its prediction takes its own point back",
