@@ -81,14 +81,12 @@ std::string model_to_toml(const MarkerModel& m) {
     }
     o << "]\n";
   }
-  bool first_constraint = true;
+  if (!m.constraints.empty()) {
+    o << "\n# [[constraint]]: the distance between a and b, its mean and std over the trial and "
+         "(optional)\n# range_mm, the range it kept with its tails left out (`gapless model`: "
+         "the 0.5th and 99.5th\n# percentiles by default)\n";
+  }
   for (const auto& c : m.constraints) {
-    if (first_constraint) {
-      o << "\n# [[constraint]]: the distance between a and b, its mean and std over the trial and "
-           "(optional)\n# range_mm, the range it kept with its tails left out (`gapless model`: "
-           "the 0.5th and 99.5th\n# percentiles by default)\n";
-      first_constraint = false;
-    }
     o << "\n[[constraint]]\na = " << quoted(model_marker_name(m, c.a))
       << "\nb = " << quoted(model_marker_name(m, c.b))
       << "\nmean_mm = " << fmt(static_cast<double>(c.mean_mm))

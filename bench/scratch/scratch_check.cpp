@@ -93,8 +93,8 @@ int main(int argc, char** argv) {
                                                     2.0F * model.noise_mm * model.noise_mm) +
                           sp.tol_mm;
         // Out to the learned range where it reaches farther, as in the identifier.
-        const float below = c.has_range() ? std::min(c.mean_mm - tol, c.lo_mm) : c.mean_mm - tol;
-        const float above = c.has_range() ? std::max(c.mean_mm + tol, c.hi_mm) : c.mean_mm + tol;
+        const float below = c.mean_mm - c.tol_below_mm(tol);
+        const float above = c.mean_mm + c.tol_above_mm(tol);
         const float d =
             (pts[static_cast<std::size_t>(pa)] - pts[static_cast<std::size_t>(pb)]).norm();
         broken += d < below || d > above ? 1 : 0;

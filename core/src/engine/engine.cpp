@@ -299,12 +299,8 @@ Status Engine::configure(const MarkerModel& model, const EngineConfig& config) n
       nb.tol_mm = config.constraint_margin_std *
                       std::sqrt(c.std_mm * c.std_mm + 2.0F * model.noise_mm * model.noise_mm) +
                   config.constraint_tol_mm;
-      nb.tol_lo_mm = nb.tol_mm;
-      nb.tol_hi_mm = nb.tol_mm;
-      if (c.has_range()) {
-        nb.tol_lo_mm = std::max(nb.tol_mm, c.mean_mm - c.lo_mm);
-        nb.tol_hi_mm = std::max(nb.tol_mm, c.hi_mm - c.mean_mm);
-      }
+      nb.tol_lo_mm = c.tol_below_mm(nb.tol_mm);
+      nb.tol_hi_mm = c.tol_above_mm(nb.tol_mm);
       if (!list.full()) {
         (void)list.push_back(nb);
         continue;

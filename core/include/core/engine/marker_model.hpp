@@ -8,6 +8,7 @@
 // Units: mm.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -53,6 +54,14 @@ struct DistanceConstraint {
   float lo_mm = 0.0F;
   float hi_mm = 0.0F;
   [[nodiscard]] bool has_range() const noexcept { return hi_mm > 0.0F; }
+  /// The tolerance below and above the mean, given the one from std (`tol_mm`): out to the
+  /// range on that side where it reaches farther.
+  [[nodiscard]] float tol_below_mm(float tol_mm) const noexcept {
+    return has_range() ? std::max(tol_mm, mean_mm - lo_mm) : tol_mm;
+  }
+  [[nodiscard]] float tol_above_mm(float tol_mm) const noexcept {
+    return has_range() ? std::max(tol_mm, hi_mm - mean_mm) : tol_mm;
+  }
 };
 
 /// Handedness of four markers: the signed volume (b - a) x (c - a) . (d - a), divided by the
