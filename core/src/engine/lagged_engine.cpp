@@ -35,6 +35,7 @@ void LaggedEngine::reset() noexcept {
   engine_.reset();
   head_ = kSlots - 1;
   count_ = 0;
+  written_ = 0;
   emitted_points_.fill(-1);
   skip_blend_.fill(0);
   late_back_.fill(0);
@@ -53,6 +54,7 @@ bool LaggedEngine::step(const PointFrame& in, MarkerFrame& out) noexcept {
     points_[head_][m] = static_cast<std::int16_t>(engine_.assigned_point(m));
   }
   count_ = count_ < kSlots ? count_ + 1 : kSlots;
+  written_ = written_ < kSlots ? written_ + 1 : kSlots;
   if (lag_ > 0) {
     FixedVector<CandidatePoint, kMaxPoints>& cp = cand_points_[head_];
     cp.clear();
@@ -184,11 +186,18 @@ void LaggedEngine::hermite_blend(std::size_t m, std::size_t late, std::size_t ga
     return Vec3f(ring_[slot_back(late + j)].markers[m].pos_mm + ramp_from(ramp_frames, j) * err);
   };
   const Vec3f v0 = (before - before2) * span;  // per gap span (the curve's unit of time)
-  const Vec3f v1 = (data - corrected(1)) * span;
+  Vec3f v1 = (data - corrected(1)) * span;
   const float e2 = err.squaredNorm();
   // Where the measured start disagrees with the prediction's start (a mislabeled sample just
   // before the gap), the curve is not trusted either.
-  const float s2 = (corrected(gap) - (before + (before - before2))).squaredNorm();
+  float s2 = (corrected(gap) - (before + (before - before2))).squaredNorm();
+  // But where the measured samples agree with each other (the reappearance near the start's
+  // extrapolation at constant velocity) better than the prediction does, the prediction jumped.
+  const float q2 = (data - (before + (before - before2) * span)).squaredNorm();
+  if (q2 < s2) {
+    s2 = q2;
+    v1 = 2.0F * (data - before) - v0;  // the parabola's: the prediction's last step is not trusted
+  }
   const float a = e2 / (e2 + kHermiteBlendMm * kHermiteBlendMm + s2);
   for (std::size_t j = 1; j <= gap; ++j) {
     MarkerSample& gs = ring_[slot_back(late + j)].markers[m];
@@ -286,6 +295,25 @@ LaggedEngine::Jump LaggedEngine::remove_jumps(std::size_t m, std::size_t late, s
   return first;
 }
 
+void LaggedEngine::remove_spikes(std::size_t m, std::size_t late, std::size_t gap,
+                                 const Vec3f& pred) noexcept {
+  // A held prediction that doubles back (further from the midpoint of the predictions on
+  // either side than they are from it, and by more than kBigJumpMm) is a one-frame glitch of
+  // its source (the serve's RUPA, seed 13: 102 mm off in the third of four frames, the
+  // others within 20 mm); it is replaced by the midpoint. The newer side of the newest held
+  // prediction is the engine's prediction at the reappearance.
+  for (std::size_t j = gap - 1; j >= 1; --j) {
+    const Vec3f older = ring_[slot_back(late + j + 1)].markers[m].pos_mm;
+    const Vec3f newer = j > 1 ? ring_[slot_back(late + j - 1)].markers[m].pos_mm : pred;
+    Vec3f& q = ring_[slot_back(late + j)].markers[m].pos_mm;
+    const Vec3f mid = 0.5F * (older + newer);
+    const float dev = (q - mid).norm();
+    if (dev > kBigJumpMm && dev > 0.5F * (newer - older).norm()) {
+      q = mid;
+    }
+  }
+}
+
 void LaggedEngine::close_gaps(std::size_t slot) noexcept {
   MarkerFrame& cur = ring_[slot];
   const std::size_t n = engine_.marker_count();
@@ -331,20 +359,31 @@ void LaggedEngine::close_gaps(std::size_t slot) noexcept {
     }
     const bool whole = gap > 0 && g <= lag_ && late + gap <= held && consecutive;
     if (whole) {
-      // Anchor before the gap: a measured sample still in the ring, if any.
-      const bool before_held = late + gap + 1 <= held;
+      // Anchor before the gap: a measured sample still in the ring (held or already emitted:
+      // at lag N a gap of N - 1 frames starts just after the oldest held frame), if any.
+      const auto in_ring = [&](std::size_t k) {
+        return k < written_ &&
+               ring_[slot_back(k)].frame_number + 1 == ring_[slot_back(k - 1)].frame_number;
+      };
+      const bool before_held = in_ring(late + gap + 1);
       const MarkerSample& b = ring_[slot_back(before_held ? late + gap + 1 : 0)].markers[m];
       const bool have_before =
           before_held && has_position(b.state) && b.state != MarkerState::kPredicted;
       const Vec3f before = have_before ? b.pos_mm : data;
       // The measured sample before that one gives the velocity at the gap's start.
-      const bool before2_held = late + gap + 2 <= held;
+      const bool before2_held = before_held && in_ring(late + gap + 2);
       const MarkerSample& b2 = ring_[slot_back(before2_held ? late + gap + 2 : 0)].markers[m];
-      const bool have_before2 = have_before && before2_held && has_position(b2.state) &&
-                                b2.state != MarkerState::kPredicted;
+      // The curve needs two measured samples: a real-time blend after an earlier reappearance
+      // is no measurement (the serve's RTOE, seed 1, reappeared after 37 frames, hidden again
+      // 2 frames later: its blended samples 100-130 mm off gave the curve 27 mm of error).
+      const bool have_before2 = have_before && before2_held && b.state == MarkerState::kMeasured &&
+                                b2.state == MarkerState::kMeasured;
       bool all_predicted = have_pred;
       for (std::size_t j = 1; j <= gap && all_predicted; ++j) {
         all_predicted = ring_[slot_back(late + j)].markers[m].state == MarkerState::kPredicted;
+      }
+      if (all_predicted) {
+        remove_spikes(m, late, gap, pred);
       }
       Jump jump;
       if (all_predicted && have_before) {

@@ -2561,6 +2561,126 @@ TEST_CASE("lag N takes a jump of the held predictions out before closing the gap
   }
 }
 
+TEST_CASE("lag N anchors a gap of N - 1 frames on the measured samples already emitted",
+          "[engine][lag]") {
+  // The circle of the test above, hidden 20 frames, at lag 21: the measured sample before the
+  // gap is the oldest frame held, the one before it (the velocity at the gap's start) has been
+  // emitted. It still anchors the Hermite curve (without it: the linear correction alone,
+  // 9.8 mm at worst).
+  const CircleRun lagged = run_circle(21, 6.0F, 60, 80);
+  INFO("worst error lag 21 " << lagged.worst() << " mm");
+  CHECK(lagged.worst() < 7.5F);
+}
+
+namespace {
+
+// The turning rigid body of the jump test above (six markers, one cluster; distances with an
+// 8 mm spread), marker 0 sliding `slide_mm` across it in frames 10-40 (skin). `hide(f, k)`
+// says whether marker k is out of view in frame f. Returns marker 0's output and its truth in
+// every frame, at `lag`.
+struct SlideRun {
+  std::vector<core::MarkerFrame> outs;
+  std::vector<Vec3f> truth;
+  float error(int f) const {
+    const auto k = static_cast<std::size_t>(f);
+    return (outs[k].markers[0].pos_mm - truth[k]).norm();
+  }
+};
+
+template <typename Hide>
+SlideRun run_slide(float slide_mm, int lag, Hide hide) {
+  Scene s;
+  s.marker_count = 6;
+  Body b;
+  b.markers = {0, 1, 2, 3, 4, 5};
+  b.local = {Vec3f(0, 0, 0),    Vec3f(70, 0, 0),   Vec3f(0, 60, 10),
+             Vec3f(20, 15, 80), Vec3f(-60, 30, 5), Vec3f(30, -55, 40)};
+  b.origin = Vec3f(0, 0, 1000);
+  b.vel_mm_per_frame = Vec3f(1.0F, 0.5F, 0.0F);
+  b.spin_rad_per_frame = 0.01F;
+  s.bodies = {b};
+  const core::engine::MarkerModel model = model_of(s, true, true, 0.3F, 8.0F);
+  auto le = std::make_unique<core::engine::LaggedEngine>();
+  REQUIRE(le->configure(model, config200(), lag) == core::Status::kOk);
+  FrameBuilder fb(6);
+  SlideRun r;
+  core::MarkerFrame out;
+  for (int f = 0; f < 100; ++f) {
+    std::vector<Vec3f> p = s.positions(f);
+    const float slide = slide_mm * std::clamp(static_cast<float>(f - 10) / 30.0F, 0.0F, 1.0F);
+    const float a = b.spin_rad_per_frame * static_cast<float>(f);
+    p[0] += Eigen::AngleAxisf(a, Vec3f::UnitZ()).toRotationMatrix() * Vec3f(-slide, 0, 0);
+    r.truth.push_back(p[0]);
+    for (std::size_t k = 0; k < 6; ++k) {
+      fb.hidden[k] = hide(f, k);
+    }
+    if (le->step(fb.build(p, static_cast<std::uint64_t>(f + 1)), out)) {
+      r.outs.push_back(out);
+    }
+  }
+  while (le->flush(out)) {
+    r.outs.push_back(out);
+  }
+  REQUIRE(r.outs.size() == 100);
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("lag N replaces a one-frame glitch of the held predictions", "[engine][lag]") {
+  // Marker 0 hidden in frames 60-73, its rigid fit from the last sight exact; mates 1 and 2
+  // hidden in frame 66 only, where the fit falls back to the model's layout, 20 mm from where
+  // marker 0 sits after its slide. The held predictions jump there and back: the glitch,
+  // further from its neighbours' midpoint than they are from it, is replaced by the midpoint
+  // (without that it stays: the jump and the jump back cancel, and the reappearance is met).
+  const int lag = GENERATE(0, 20);
+  const SlideRun r = run_slide(20.0F, lag, [](int f, std::size_t k) {
+    return (k == 0 && f >= 60 && f < 74) || ((k == 1 || k == 2) && f == 66) ||
+           ((k == 4 || k == 5) && f >= 30 && f < 62);
+  });
+  INFO("lag " << lag << ": error in frame 66 " << r.error(66) << " mm");
+  float worst = 0.0F;
+  for (int f = 60; f < 74; ++f) {
+    REQUIRE(core::has_position(r.outs[static_cast<std::size_t>(f)].markers[0].state));
+    if (f != 66) {
+      worst = std::max(worst, r.error(f));
+    }
+  }
+  CHECK(worst < 1.0F);
+  if (lag == 0) {
+    CHECK(r.error(66) > 15.0F);
+  } else {
+    CHECK(r.error(66) < 1.0F);
+  }
+}
+
+TEST_CASE("lag N follows the measured ends where the prediction is off from the gap's start",
+          "[engine][lag]") {
+  // Marker 0 last seen with mates 1-3 (4 and 5 out of view in frames 30-59), hidden in frames
+  // 60-63 together with mates 1 and 2 while 4 and 5 come back: its fit is the model's layout
+  // from the first gap frame on, 15 mm from where it sits after its slide. The measured ends
+  // agree with each other (a constant velocity from the last two samples meets the
+  // reappearance) far better than the first prediction agrees with the start: the curve
+  // between them takes over, with the parabola's end velocity (without that: the start term
+  // distrusts the curve, 6.5 mm at worst; with it, 3.7 mm).
+  const int lag = GENERATE(0, 10);
+  const SlideRun r = run_slide(15.0F, lag, [](int f, std::size_t k) {
+    return (k == 0 && f >= 60 && f < 64) || ((k == 1 || k == 2) && f >= 60 && f < 75) ||
+           ((k == 4 || k == 5) && f >= 30 && f < 60);
+  });
+  float worst = 0.0F;
+  for (int f = 60; f < 64; ++f) {
+    REQUIRE(core::has_position(r.outs[static_cast<std::size_t>(f)].markers[0].state));
+    worst = std::max(worst, r.error(f));
+  }
+  INFO("lag " << lag << ": worst error over the gap " << worst << " mm");
+  if (lag == 0) {
+    CHECK(worst > 12.0F);
+  } else {
+    CHECK(worst < 5.0F);
+  }
+}
+
 namespace {
 
 // Runs a LaggedEngine over frames from `make` (frame f -> PointFrame + truth of its points) and

@@ -90,6 +90,7 @@ class LaggedEngine {
                      const Vec3f& err) noexcept;
   [[nodiscard]] Vec3f reappearance_error(std::size_t m, std::size_t late, const Vec3f& data,
                                          const Vec3f& err) const noexcept;
+  void remove_spikes(std::size_t m, std::size_t late, std::size_t gap, const Vec3f& pred) noexcept;
   Jump remove_jumps(std::size_t m, std::size_t late, std::size_t gap, const Vec3f& before,
                     const Vec3f& pred, const Vec3f& data, Vec3f* err) noexcept;
   void emit(MarkerFrame& out) noexcept;
@@ -113,6 +114,8 @@ class LaggedEngine {
   std::uint64_t corrected_samples_ = 0;
   std::size_t head_ = 0;   // slot of the newest frame
   std::size_t count_ = 0;  // frames held
+  // Frames in the ring, held or already emitted (their measured samples still anchor a gap).
+  std::size_t written_ = 0;
 };
 
 }  // namespace core::engine
