@@ -431,11 +431,11 @@ TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real
     int lag;
     double min_ratio;
   };
-  // 100 ms of lag at 240 Hz, 60 Hz and 50 Hz. Measured (seed 1): kneel 4.5x (3.04 -> 0.68 mm),
-  // tennis 2.6x (7.16 -> 2.79 mm). Walk 1.4x (1.92 -> 1.37 mm; target 2x NOT met): lag 6 fills
-  // better than before the weighted neighbour fit (2.05 mm), but lag 0 gained more (7.21 mm
-  // before, 3.5x then); the held guard is 1.3x. Pooled over seeds 1-16 the ratios are lower
-  // (docs/ENGINE.md): kneel 2.09x, walk 2.51x, tennis 1.37x (1.25x before session 12).
+  // 100 ms of lag at 240 Hz, 60 Hz and 50 Hz. Measured (seed 1): kneel 4.4x (3.04 -> 0.69 mm),
+  // tennis 2.5x (6.93 -> 2.73 mm). Walk 1.4x (1.92 -> 1.36 mm; target 2x NOT met on seed 1):
+  // lag 6 fills better than before the weighted neighbour fit (2.05 mm), but lag 0 gained more
+  // (7.21 mm before, 3.5x then); the held guard is 1.3x. Pooled over seeds 1-16
+  // (docs/ENGINE.md): kneel 2.08x, walk 2.60x, tennis 2.23x (1.50x before session 16).
   for (const Case c :
        {Case{"aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24,
              2.0},
