@@ -314,6 +314,40 @@ void LaggedEngine::remove_spikes(std::size_t m, std::size_t late, std::size_t ga
   }
 }
 
+void LaggedEngine::smooth_predictions(std::size_t m, std::size_t late, std::size_t gap,
+                                      const Vec3f& pred) noexcept {
+  // The held predictions of a rigid or neighbour fit carry the noise of the points they are
+  // fitted to, amplified by the fit's lever (the kneel's RHEE, seed 4, hidden 14 frames: 0.3 to
+  // 8 mm off, changing by up to 5 mm from one frame to the next). A quadratic Savitzky-Golay
+  // smoother over 7 frames (5 where an end of the gap is nearer) takes that out without bending a
+  // path up to the second order; the oldest and the newest held prediction keep their own (the
+  // engine's prediction at the reappearance is the window's newer end). Not across a jump: none
+  // where a step is further than kBigJumpMm from the extrapolation of the two before it (kJumpMm at
+  // the reappearance, as remove_jumps checks); close_gaps does not call it after a jump
+  // remove_jumps found either. Smoothed, a jump spreads into the frames around it.
+  std::array<Vec3f, kSlots> q{};
+  q[0] = pred;
+  for (std::size_t j = 1; j <= gap; ++j) {
+    q[j] = ring_[slot_back(late + j)].markers[m].pos_mm;
+  }
+  for (std::size_t j = 0; j + 2 <= gap; ++j) {
+    if ((q[j] - (2.0F * q[j + 1] - q[j + 2])).norm() > (j == 0 ? kJumpMm : kBigJumpMm)) {
+      return;
+    }
+  }
+  for (std::size_t j = 2; j + 2 <= gap; ++j) {
+    Vec3f v;
+    if (j >= 3 && j + 3 <= gap) {
+      v = (-2.0F * (q[j - 3] + q[j + 3]) + 3.0F * (q[j - 2] + q[j + 2]) +
+           6.0F * (q[j - 1] + q[j + 1]) + 7.0F * q[j]) /
+          21.0F;
+    } else {
+      v = (-3.0F * (q[j - 2] + q[j + 2]) + 12.0F * (q[j - 1] + q[j + 1]) + 17.0F * q[j]) / 35.0F;
+    }
+    ring_[slot_back(late + j)].markers[m].pos_mm = v;
+  }
+}
+
 void LaggedEngine::close_gaps(std::size_t slot) noexcept {
   MarkerFrame& cur = ring_[slot];
   const std::size_t n = engine_.marker_count();
@@ -388,6 +422,9 @@ void LaggedEngine::close_gaps(std::size_t slot) noexcept {
       Jump jump;
       if (all_predicted && have_before) {
         jump = remove_jumps(m, late, gap, before, pred, data, &err);
+      }
+      if (all_predicted && jump.at == 0) {
+        smooth_predictions(m, late, gap, pred);
       }
       // After a jump inside the gap the correction grows from the jump (kBigJumpMm).
       const std::size_t ramp_frames = jump.at > 0 ? jump.at : gap;

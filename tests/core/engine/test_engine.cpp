@@ -2588,7 +2588,7 @@ struct SlideRun {
 };
 
 template <typename Hide>
-SlideRun run_slide(float slide_mm, int lag, Hide hide) {
+SlideRun run_slide(float slide_mm, int lag, Hide hide, float noise_mm = 0.0F) {
   Scene s;
   s.marker_count = 6;
   Body b;
@@ -2605,12 +2605,17 @@ SlideRun run_slide(float slide_mm, int lag, Hide hide) {
   FrameBuilder fb(6);
   SlideRun r;
   core::MarkerFrame out;
+  std::mt19937 rng(7);
+  std::normal_distribution<float> noise(0.0F, noise_mm);
   for (int f = 0; f < 100; ++f) {
     std::vector<Vec3f> p = s.positions(f);
     const float slide = slide_mm * std::clamp(static_cast<float>(f - 10) / 30.0F, 0.0F, 1.0F);
     const float a = b.spin_rad_per_frame * static_cast<float>(f);
     p[0] += Eigen::AngleAxisf(a, Vec3f::UnitZ()).toRotationMatrix() * Vec3f(-slide, 0, 0);
     r.truth.push_back(p[0]);
+    for (std::size_t k = 1; k < 6 && noise_mm > 0.0F; ++k) {
+      p[k] += Vec3f(noise(rng), noise(rng), noise(rng));
+    }
     for (std::size_t k = 0; k < 6; ++k) {
       fb.hidden[k] = hide(f, k);
     }
@@ -2652,6 +2657,29 @@ TEST_CASE("lag N replaces a one-frame glitch of the held predictions", "[engine]
   } else {
     CHECK(r.error(66) < 1.0F);
   }
+}
+
+TEST_CASE("lag N smooths the noise of the held predictions", "[engine][lag]") {
+  // The mates' points carry 1 mm of noise (per axis); marker 0 is hidden in frames 60-84 with
+  // its five mates in view: its rigid fit carries their noise from frame to frame. The lag's
+  // quadratic smoother over 7 frames takes that out of the held predictions (RMS over the gap
+  // against the truth: 1.10 mm in real time, lagged 0.97 mm without the smoother, 0.77 mm
+  // with it).
+  const auto hide = [](int f, std::size_t k) { return k == 0 && f >= 60 && f < 85; };
+  const SlideRun rt = run_slide(0.0F, 0, hide, 1.0F);
+  const SlideRun lagged = run_slide(0.0F, 30, hide, 1.0F);
+  double se_rt = 0.0;
+  double se_lag = 0.0;
+  for (int f = 60; f < 85; ++f) {
+    REQUIRE(lagged.outs[static_cast<std::size_t>(f)].markers[0].state ==
+            MarkerState::kInterpolated);
+    se_rt += static_cast<double>(rt.error(f) * rt.error(f));
+    se_lag += static_cast<double>(lagged.error(f) * lagged.error(f));
+  }
+  const double rms_rt = std::sqrt(se_rt / 25.0);
+  const double rms_lag = std::sqrt(se_lag / 25.0);
+  INFO("RMS over the gap: real time " << rms_rt << " mm, lag 30 " << rms_lag << " mm");
+  CHECK(rms_lag < 0.8 * rms_rt);
 }
 
 TEST_CASE("lag N follows the measured ends where the prediction is off from the gap's start",

@@ -90,6 +90,8 @@ class LaggedEngine {
                      const Vec3f& err) noexcept;
   [[nodiscard]] Vec3f reappearance_error(std::size_t m, std::size_t late, const Vec3f& data,
                                          const Vec3f& err) const noexcept;
+  void smooth_predictions(std::size_t m, std::size_t late, std::size_t gap,
+                          const Vec3f& pred) noexcept;
   void remove_spikes(std::size_t m, std::size_t late, std::size_t gap, const Vec3f& pred) noexcept;
   Jump remove_jumps(std::size_t m, std::size_t late, std::size_t gap, const Vec3f& before,
                     const Vec3f& pred, const Vec3f& data, Vec3f* err) noexcept;
