@@ -2377,6 +2377,24 @@ TEST_CASE("dropped input frames advance the predictions", "[engine][states]") {
 
 namespace {
 
+// Steps `le` over frames 0 .. frames - 1 (`make(f)`: the frame's points) and flushes it: every
+// output frame, in order.
+template <typename Make>
+std::vector<core::MarkerFrame> lag_outputs(core::engine::LaggedEngine& le, int frames, Make make) {
+  std::vector<core::MarkerFrame> outs;
+  core::MarkerFrame out;
+  for (int f = 0; f < frames; ++f) {
+    if (le.step(make(f), out)) {
+      outs.push_back(out);
+    }
+  }
+  while (le.flush(out)) {
+    outs.push_back(out);
+  }
+  REQUIRE(outs.size() == static_cast<std::size_t>(frames));
+  return outs;
+}
+
 // Two bodies with marker 0 moved onto a circle of 200 mm at `omega` rad/s (200 Hz) and hidden
 // in frames [hide_begin, hide_end); the LaggedEngine's 120 output frames at `lag`.
 struct CircleRun {
@@ -2408,19 +2426,12 @@ CircleRun run_circle(int lag, float omega, int hide_begin, int hide_end) {
   auto le = std::make_unique<core::engine::LaggedEngine>();
   REQUIRE(le->configure(model, config200(), lag) == core::Status::kOk);
   FrameBuilder fb(8);
-  core::MarkerFrame out;
-  for (int f = 0; f < 120; ++f) {
+  r.outs = lag_outputs(*le, 120, [&](int f) {
     std::vector<Vec3f> p = s.positions(f);
     p[0] = r.truth(f);
     fb.hidden[0] = f >= hide_begin && f < hide_end;
-    if (le->step(fb.build(p, static_cast<std::uint64_t>(f + 1)), out)) {
-      r.outs.push_back(out);
-    }
-  }
-  while (le->flush(out)) {
-    r.outs.push_back(out);
-  }
-  REQUIRE(r.outs.size() == 120);
+    return fb.build(p, static_cast<std::uint64_t>(f + 1));
+  });
   return r;
 }
 
@@ -2454,6 +2465,25 @@ TEST_CASE("lag N follows a fast curved path between the measured ends", "[engine
   CHECK(lagged.worst() < 7.5F);
 }
 
+namespace {
+
+// A rigid body of six markers (one cluster) moving at 1.1 mm and turning 0.01 rad per frame.
+Scene turning_body() {
+  Scene s;
+  s.marker_count = 6;
+  Body b;
+  b.markers = {0, 1, 2, 3, 4, 5};
+  b.local = {Vec3f(0, 0, 0),    Vec3f(70, 0, 0),   Vec3f(0, 60, 10),
+             Vec3f(20, 15, 80), Vec3f(-60, 30, 5), Vec3f(30, -55, 40)};
+  b.origin = Vec3f(0, 0, 1000);
+  b.vel_mm_per_frame = Vec3f(1.0F, 0.5F, 0.0F);
+  b.spin_rad_per_frame = 0.01F;
+  s.bodies = {b};
+  return s;
+}
+
+}  // namespace
+
 TEST_CASE("lag N takes a jump of the held predictions out before closing the gap",
           "[engine][lag]") {
   // A turning rigid body of six markers (one cluster). Marker 0 slides 15 mm across the body
@@ -2466,16 +2496,8 @@ TEST_CASE("lag N takes a jump of the held predictions out before closing the gap
   // (without that: 3.7 mm after the jump). With mates 1 and 2 hidden only in the frame of the
   // reappearance, the engine's prediction there jumps and the held ones do not: the error is
   // taken from the held predictions' course (without that: 14 mm at lag 14).
-  Scene s;
-  s.marker_count = 6;
-  Body b;
-  b.markers = {0, 1, 2, 3, 4, 5};
-  b.local = {Vec3f(0, 0, 0),    Vec3f(70, 0, 0),   Vec3f(0, 60, 10),
-             Vec3f(20, 15, 80), Vec3f(-60, 30, 5), Vec3f(30, -55, 40)};
-  b.origin = Vec3f(0, 0, 1000);
-  b.vel_mm_per_frame = Vec3f(1.0F, 0.5F, 0.0F);
-  b.spin_rad_per_frame = 0.01F;
-  s.bodies = {b};
+  const Scene s = turning_body();
+  const Body& b = s.bodies[0];
   // Distances of 8 mm spread (the slide fits them); the scratch search needs them.
   const core::engine::MarkerModel model = model_of(s, true, true, 0.3F, 8.0F);
   const int jump_at = GENERATE(66, 74);
@@ -2589,25 +2611,16 @@ struct SlideRun {
 
 template <typename Hide>
 SlideRun run_slide(float slide_mm, int lag, Hide hide, float noise_mm = 0.0F) {
-  Scene s;
-  s.marker_count = 6;
-  Body b;
-  b.markers = {0, 1, 2, 3, 4, 5};
-  b.local = {Vec3f(0, 0, 0),    Vec3f(70, 0, 0),   Vec3f(0, 60, 10),
-             Vec3f(20, 15, 80), Vec3f(-60, 30, 5), Vec3f(30, -55, 40)};
-  b.origin = Vec3f(0, 0, 1000);
-  b.vel_mm_per_frame = Vec3f(1.0F, 0.5F, 0.0F);
-  b.spin_rad_per_frame = 0.01F;
-  s.bodies = {b};
+  const Scene s = turning_body();
+  const Body& b = s.bodies[0];
   const core::engine::MarkerModel model = model_of(s, true, true, 0.3F, 8.0F);
   auto le = std::make_unique<core::engine::LaggedEngine>();
   REQUIRE(le->configure(model, config200(), lag) == core::Status::kOk);
   FrameBuilder fb(6);
   SlideRun r;
-  core::MarkerFrame out;
   std::mt19937 rng(7);
   std::normal_distribution<float> noise(0.0F, noise_mm);
-  for (int f = 0; f < 100; ++f) {
+  r.outs = lag_outputs(*le, 100, [&](int f) {
     std::vector<Vec3f> p = s.positions(f);
     const float slide = slide_mm * std::clamp(static_cast<float>(f - 10) / 30.0F, 0.0F, 1.0F);
     const float a = b.spin_rad_per_frame * static_cast<float>(f);
@@ -2619,14 +2632,8 @@ SlideRun run_slide(float slide_mm, int lag, Hide hide, float noise_mm = 0.0F) {
     for (std::size_t k = 0; k < 6; ++k) {
       fb.hidden[k] = hide(f, k);
     }
-    if (le->step(fb.build(p, static_cast<std::uint64_t>(f + 1)), out)) {
-      r.outs.push_back(out);
-    }
-  }
-  while (le->flush(out)) {
-    r.outs.push_back(out);
-  }
-  REQUIRE(r.outs.size() == 100);
+    return fb.build(p, static_cast<std::uint64_t>(f + 1));
+  });
   return r;
 }
 
