@@ -188,8 +188,9 @@ void LaggedEngine::hermite_blend(std::size_t m, std::size_t late, std::size_t ga
   const Vec3f v0 = (before - before2) * span;  // per gap span (the curve's unit of time)
   Vec3f v1 = (data - corrected(1)) * span;
   const float e2 = err.squaredNorm();
-  // Where the measured start disagrees with the prediction's start (a mislabeled sample just
-  // before the gap), the curve is not trusted either.
+  // Where the measured start disagrees with the prediction's start, the curve is not trusted
+  // either (a start that is not where the marker was: before close_gaps required two measured
+  // samples, the serve's RTOE, seed 1, started from the engine's real-time blend).
   float s2 = (corrected(gap) - (before + (before - before2))).squaredNorm();
   // But where the measured samples agree with each other (the reappearance near the start's
   // extrapolation at constant velocity) better than the prediction does, the prediction jumped.
