@@ -429,7 +429,9 @@ void LaggedEngine::close_gaps(std::size_t slot) noexcept {
       }
       // After a jump inside the gap the correction grows from the jump (kBigJumpMm).
       const std::size_t ramp_frames = jump.at > 0 ? jump.at : gap;
-      if (all_predicted && have_before2 && !(jump.at > 0 && jump.mm > kBigJumpMm)) {
+      const bool curve_span =
+          static_cast<float>(gap + 1) <= kHermiteMaxS * engine_.config().rate_hz + 1.0e-3F;
+      if (all_predicted && have_before2 && curve_span && !(jump.at > 0 && jump.mm > kBigJumpMm)) {
         hermite_blend(m, late, gap, ramp_frames, b2.pos_mm, before, data, err);
       } else {
         for (std::size_t j = 1; j <= gap; ++j) {

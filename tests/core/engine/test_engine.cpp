@@ -2670,7 +2670,7 @@ TEST_CASE("lag N smooths the noise of the held predictions", "[engine][lag]") {
   // The mates' points carry 1 mm of noise (per axis); marker 0 is hidden in frames 60-84 with
   // its five mates in view: its rigid fit carries their noise from frame to frame. The lag's
   // quadratic smoother over 7 frames takes that out of the held predictions (RMS over the gap
-  // against the truth: 1.10 mm in real time, lagged 0.97 mm without the smoother, 0.77 mm
+  // against the truth: 1.10 mm in real time, lagged 0.99 mm without the smoother, 0.78 mm
   // with it).
   const auto hide = [](int f, std::size_t k) { return k == 0 && f >= 60 && f < 85; };
   const SlideRun rt = run_slide(0.0F, 0, hide, 1.0F);
@@ -2687,6 +2687,50 @@ TEST_CASE("lag N smooths the noise of the held predictions", "[engine][lag]") {
   const double rms_lag = std::sqrt(se_lag / 25.0);
   INFO("RMS over the gap: real time " << rms_rt << " mm, lag 30 " << rms_lag << " mm");
   CHECK(rms_lag < 0.8 * rms_rt);
+}
+
+TEST_CASE("lag N keeps the corrected predictions over a gap too long for the curve",
+          "[engine][lag]") {
+  // The turning rigid body also moves 20 mm per frame along x until frame 60, then stops
+  // within a few frames (a time constant of 3 frames). Marker 0, slid 15 mm across the body, is
+  // hidden in frames 60-104 (0.225 s) with mates 1 and 2, while 4 and 5 (out of view in frames
+  // 30-59) come back: its fit is the model's layout, 15 mm off but moving as the body does. The
+  // Hermite curve from the ends, starting at 20 mm per frame, swings past where the body
+  // stopped (39 mm off at worst, measured without kHermiteMaxS); the corrected predictions
+  // stay within the 15 mm offset.
+  const Scene s = turning_body();
+  const core::engine::MarkerModel model = model_of(s, true, true, 0.3F, 8.0F);
+  const auto along = [](int f) {
+    const float t = static_cast<float>(f);
+    return f < 60 ? 20.0F * t : 1200.0F + 60.0F * (1.0F - std::exp(-(t - 60.0F) / 3.0F));
+  };
+  const auto positions = [&](int f) {
+    std::vector<Vec3f> p = s.positions(f);
+    const float slide = 15.0F * std::clamp(static_cast<float>(f - 10) / 30.0F, 0.0F, 1.0F);
+    const float a = s.bodies[0].spin_rad_per_frame * static_cast<float>(f);
+    p[0] += Eigen::AngleAxisf(a, Vec3f::UnitZ()).toRotationMatrix() * Vec3f(-slide, 0, 0);
+    for (Vec3f& q : p) {
+      q.x() += along(f);
+    }
+    return p;
+  };
+  auto le = std::make_unique<core::engine::LaggedEngine>();
+  REQUIRE(le->configure(model, config200(), 50) == core::Status::kOk);
+  FrameBuilder fb(6);
+  const std::vector<core::MarkerFrame> outs = lag_outputs(*le, 140, [&](int f) {
+    fb.hidden[0] = f >= 60 && f < 105;
+    fb.hidden[1] = fb.hidden[2] = f >= 60 && f < 110;
+    fb.hidden[4] = fb.hidden[5] = f >= 30 && f < 60;
+    return fb.build(positions(f), static_cast<std::uint64_t>(f + 1));
+  });
+  float worst = 0.0F;
+  for (int f = 60; f < 105; ++f) {
+    const core::MarkerSample& m0 = outs[static_cast<std::size_t>(f)].markers[0];
+    REQUIRE(m0.state == MarkerState::kInterpolated);
+    worst = std::max(worst, (m0.pos_mm - positions(f)[0]).norm());
+  }
+  INFO("worst error over the gap " << worst << " mm");
+  CHECK(worst < 16.0F);
 }
 
 TEST_CASE("lag N follows the measured ends where the prediction is off from the gap's start",

@@ -50,6 +50,15 @@ inline constexpr float kJumpMm = 10.0F;
 /// is spread back over the frames before it instead (remove_jumps): the arm 1.68x -> 2.18x
 /// (one case, seed 12: 9.23 -> 2.77 mm); with 10 mm the sprint at lag 10 2.39x -> 2.37x.
 inline constexpr float kBigJumpMm = 15.0F;
+/// The Hermite blend is for gaps of at most this long (s, from the last measured sample to the
+/// reappearance): it was made and measured at lags of 100 ms. Over longer gaps the cubic from
+/// the ends' positions and velocities is no model of the motion (the serve's STRN, seed 3,
+/// hidden 47 frames at lag 49, 50 Hz: 40 mm per frame at the start, the curve 200 mm off where
+/// the corrected prediction was 11-23 mm off), and the corrected predictions are kept. Fault
+/// seeds 1-16 at lags of 48-50 frames, without -> with: the serve 0.66x -> 1.34x, the walk
+/// 0.78x -> 1.31x, the sprint 0.92x -> 1.29x, the kneel 2.55x -> 2.24x, the arm 2.51x ->
+/// 2.52x (0.2 s: the sprint 0.92x, the kneel 2.55x).
+inline constexpr float kHermiteMaxS = 0.12F;
 
 class LaggedEngine {
  public:
