@@ -451,6 +451,29 @@ TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real
   }
 }
 
+TEST_CASE("lag N: at the largest lags the curve does not swing the fill off", "[sim][real][lag]") {
+  // Lags of about 50 frames: the serve at 50 Hz (0.98 s), the sprint at 250 Hz (0.2 s).
+  // Measured (seed 1): the serve 1.3x (48.43 -> 37.14 mm), the sprint 1.0x (6.63 -> 6.76 mm,
+  // the lagged fill a little worse). In session 15, before the Hermite blend was bounded to
+  // gaps of 0.12 s (kHermiteMaxS), the curve swung far off over the long gaps: the serve 1.1x
+  // (45.78 mm), the sprint 0.4x (18.17 mm). Pooled over seeds 1-16 (docs/ENGINE.md): the serve
+  // 1.34x, the sprint 1.29x (target 2x NOT met).
+  struct Case {
+    const char* rel;
+    int lag;
+    double min_ratio;
+  };
+  for (const Case c :
+       {Case{"kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d", 49, 1.2},
+        Case{"keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 50, 0.9}}) {
+    INFO(c.rel);
+    const engine::SimResult r = simulate(c.rel, engine::FaultProfile{}, 0, 0, c.lag).result;
+    REQUIRE(r.short_gap_n > 0);
+    REQUIRE(r.lag_short_gap_n == r.short_gap_n);
+    CHECK(r.short_gap_rmse_mm >= c.min_ratio * r.lag_short_gap_rmse_mm);
+  }
+}
+
 TEST_CASE("lag N: a jump of the held predictions is taken out before the gap is closed",
           "[sim][real][lag]") {
   // Where a hidden marker's prediction changes source inside the gap or at the reappearance,
