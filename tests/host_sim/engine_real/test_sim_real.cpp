@@ -424,31 +424,33 @@ TEST_CASE("identification from scratch with a model learned from another part of
   }
 }
 
+namespace {
+
+// Default faults, seed 1, at `lag`: the real-time RMSE of the gaps shorter than the lag must be
+// at least `min_ratio` times the lagged one.
+void check_lag_gain(const char* rel, int lag, double min_ratio) {
+  INFO(rel << " at lag " << lag);
+  const engine::SimResult r = simulate(rel, engine::FaultProfile{}, 0, 0, lag).result;
+  REQUIRE(r.short_gap_n > 0);
+  REQUIRE(r.lag_short_gap_n == r.short_gap_n);
+  CHECK(r.short_gap_rmse_mm >= min_ratio * r.lag_short_gap_rmse_mm);
+}
+
+}  // namespace
+
 TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real time",
           "[sim][real][lag]") {
-  struct Case {
-    const char* rel;
-    int lag;
-    double min_ratio;
-  };
   // 100 ms of lag at 240 Hz, 60 Hz and 50 Hz. Measured (seed 1): kneel 4.4x (3.04 -> 0.69 mm),
   // tennis 2.5x (6.93 -> 2.73 mm). Walk 1.4x (1.92 -> 1.36 mm; target 2x NOT met on seed 1):
   // lag 6 fills better than before the weighted neighbour fit (2.05 mm), but lag 0 gained more
   // (7.21 mm before, 3.5x then); the held guard is 1.3x. Pooled over seeds 1-16
-  // (docs/ENGINE.md): kneel 2.08x, walk 2.60x, tennis 2.23x (1.50x before session 16).
-  for (const Case c :
-       {Case{"aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24,
-             2.0},
-        Case{"opensim-org+opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/"
-             "subject01_walk.trc",
-             6, 1.3},
-        Case{"kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d", 5, 2.0}}) {
-    INFO(c.rel);
-    const engine::SimResult r = simulate(c.rel, engine::FaultProfile{}, 0, 0, c.lag).result;
-    REQUIRE(r.short_gap_n > 0);
-    REQUIRE(r.lag_short_gap_n == r.short_gap_n);
-    CHECK(r.short_gap_rmse_mm >= c.min_ratio * r.lag_short_gap_rmse_mm);
-  }
+  // (docs/ENGINE.md): kneel 2.17x, walk 2.61x, tennis 2.23x (1.50x before session 16).
+  check_lag_gain("aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24,
+                 2.0);
+  check_lag_gain(
+      "opensim-org+opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/subject01_walk.trc", 6,
+      1.3);
+  check_lag_gain("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d", 5, 2.0);
 }
 
 TEST_CASE("lag N: at the largest lags the curve does not swing the fill off", "[sim][real][lag]") {
@@ -458,20 +460,8 @@ TEST_CASE("lag N: at the largest lags the curve does not swing the fill off", "[
   // gaps of 0.12 s (kHermiteMaxS), the curve swung far off over the long gaps: the serve 1.1x
   // (45.78 mm), the sprint 0.4x (18.17 mm). Pooled over seeds 1-16 (docs/ENGINE.md): the serve
   // 1.34x, the sprint 1.29x (target 2x NOT met).
-  struct Case {
-    const char* rel;
-    int lag;
-    double min_ratio;
-  };
-  for (const Case c :
-       {Case{"kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d", 49, 1.2},
-        Case{"keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 50, 0.9}}) {
-    INFO(c.rel);
-    const engine::SimResult r = simulate(c.rel, engine::FaultProfile{}, 0, 0, c.lag).result;
-    REQUIRE(r.short_gap_n > 0);
-    REQUIRE(r.lag_short_gap_n == r.short_gap_n);
-    CHECK(r.short_gap_rmse_mm >= c.min_ratio * r.lag_short_gap_rmse_mm);
-  }
+  check_lag_gain("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d", 49, 1.2);
+  check_lag_gain("keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 50, 0.9);
 }
 
 TEST_CASE("lag N: a jump of the held predictions is taken out before the gap is closed",
