@@ -183,7 +183,7 @@ void LaggedEngine::hermite_blend(std::size_t m, std::size_t late, std::size_t ga
   // After a jump inside the gap (ramp_frames < gap) the correction grows from the jump.
   const float span = static_cast<float>(gap + 1);
   const auto corrected = [&](std::size_t j) {
-    return Vec3f(ring_[slot_back(late + j)].markers[m].pos_mm + ramp_from(ramp_frames, j) * err);
+    return Vec3f(held_mm(m, late + j) + ramp_from(ramp_frames, j) * err);
   };
   const Vec3f v0 = (before - before2) * span;  // per gap span (the curve's unit of time)
   Vec3f v1 = (data - corrected(1)) * span;
@@ -245,7 +245,7 @@ LaggedEngine::Jump LaggedEngine::remove_jumps(std::size_t m, std::size_t late, s
   // moved by it, ramped from the measured start (the arm's UA, seed 12: 25 mm of drift, then
   // the fit's source changed and met the truth again one frame before the reappearance).
   std::array<Vec3f, kSlots> q{};
-  q[gap] = ring_[slot_back(late + gap)].markers[m].pos_mm;
+  q[gap] = held_mm(m, late + gap);
   Vec3f p2 = before;
   Vec3f p1 = q[gap];
   Vec3f shift = Vec3f::Zero();
@@ -254,7 +254,7 @@ LaggedEngine::Jump LaggedEngine::remove_jumps(std::size_t m, std::size_t late, s
   int jumps = 0;
   Vec3f first_step = Vec3f::Zero();
   for (std::size_t j = gap - 1; j >= 1; --j) {
-    Vec3f c = ring_[slot_back(late + j)].markers[m].pos_mm + shift;
+    Vec3f c = held_mm(m, late + j) + shift;
     const Vec3f ex = p1 + (p1 - p2);
     const float step = (c - ex).norm();
     if (step > kJumpMm) {
@@ -283,14 +283,13 @@ LaggedEngine::Jump LaggedEngine::remove_jumps(std::size_t m, std::size_t late, s
   if (!jumped || e.squaredNorm() >= err->squaredNorm()) {
     if (jumps == 1 && !jump_at_data && first.mm > kBigJumpMm) {
       for (std::size_t j = first.at + 1; j <= gap; ++j) {
-        ring_[slot_back(late + j)].markers[m].pos_mm +=
-            ramp(gap - first.at, j - first.at) * first_step;
+        held_mm(m, late + j) += ramp(gap - first.at, j - first.at) * first_step;
       }
     }
     return Jump{};
   }
   for (std::size_t j = 1; j <= gap; ++j) {
-    ring_[slot_back(late + j)].markers[m].pos_mm = q[j];
+    held_mm(m, late + j) = q[j];
   }
   *err = e;
   return first;
@@ -304,9 +303,9 @@ void LaggedEngine::remove_spikes(std::size_t m, std::size_t late, std::size_t ga
   // others within 20 mm); it is replaced by the midpoint. The newer side of the newest held
   // prediction is the engine's prediction at the reappearance.
   for (std::size_t j = gap - 1; j >= 1; --j) {
-    const Vec3f older = ring_[slot_back(late + j + 1)].markers[m].pos_mm;
-    const Vec3f newer = j > 1 ? ring_[slot_back(late + j - 1)].markers[m].pos_mm : pred;
-    Vec3f& q = ring_[slot_back(late + j)].markers[m].pos_mm;
+    const Vec3f older = held_mm(m, late + j + 1);
+    const Vec3f newer = j > 1 ? held_mm(m, late + j - 1) : pred;
+    Vec3f& q = held_mm(m, late + j);
     const Vec3f mid = 0.5F * (older + newer);
     const float dev = (q - mid).norm();
     if (dev > kBigJumpMm && dev > 0.5F * (newer - older).norm()) {
@@ -329,7 +328,7 @@ void LaggedEngine::smooth_predictions(std::size_t m, std::size_t late, std::size
   std::array<Vec3f, kSlots> q{};
   q[0] = pred;
   for (std::size_t j = 1; j <= gap; ++j) {
-    q[j] = ring_[slot_back(late + j)].markers[m].pos_mm;
+    q[j] = held_mm(m, late + j);
   }
   for (std::size_t j = 0; j + 2 <= gap; ++j) {
     if ((q[j] - (2.0F * q[j + 1] - q[j + 2])).norm() > (j == 0 ? kJumpMm : kBigJumpMm)) {
@@ -345,7 +344,7 @@ void LaggedEngine::smooth_predictions(std::size_t m, std::size_t late, std::size
     } else {
       v = (-3.0F * (q[j - 2] + q[j + 2]) + 12.0F * (q[j - 1] + q[j + 1]) + 17.0F * q[j]) / 35.0F;
     }
-    ring_[slot_back(late + j)].markers[m].pos_mm = v;
+    held_mm(m, late + j) = v;
   }
 }
 
@@ -376,7 +375,7 @@ void LaggedEngine::close_gaps(std::size_t slot) noexcept {
     const auto gu = static_cast<std::size_t>(std::max(g, 0));
     const std::size_t gap = gu > late ? gu - late : 0;
     // The sample at the reappearance and the prediction there.
-    const Vec3f data = late > 0 ? ring_[slot_back(late)].markers[m].pos_mm : engine_.measured_mm(m);
+    const Vec3f data = late > 0 ? held_mm(m, late) : engine_.measured_mm(m);
     bool have_pred = engine_.has_prediction(m);
     Vec3f pred = engine_.predicted_mm(m);
     if (late > 0) {
@@ -400,18 +399,19 @@ void LaggedEngine::close_gaps(std::size_t slot) noexcept {
         return k < written_ &&
                ring_[slot_back(k)].frame_number + 1 == ring_[slot_back(k - 1)].frame_number;
       };
-      const bool before_held = in_ring(late + gap + 1);
-      const MarkerSample& b = ring_[slot_back(before_held ? late + gap + 1 : 0)].markers[m];
+      const bool before_in_ring = in_ring(late + gap + 1);
+      const MarkerSample& b = ring_[slot_back(before_in_ring ? late + gap + 1 : 0)].markers[m];
       const bool have_before =
-          before_held && has_position(b.state) && b.state != MarkerState::kPredicted;
+          before_in_ring && has_position(b.state) && b.state != MarkerState::kPredicted;
       const Vec3f before = have_before ? b.pos_mm : data;
       // The measured sample before that one gives the velocity at the gap's start.
-      const bool before2_held = before_held && in_ring(late + gap + 2);
-      const MarkerSample& b2 = ring_[slot_back(before2_held ? late + gap + 2 : 0)].markers[m];
+      const bool before2_in_ring = before_in_ring && in_ring(late + gap + 2);
+      const MarkerSample& b2 = ring_[slot_back(before2_in_ring ? late + gap + 2 : 0)].markers[m];
       // The curve needs two measured samples: a real-time blend after an earlier reappearance
       // is no measurement (the serve's RTOE, seed 1, reappeared after 37 frames, hidden again
       // 2 frames later: its blended samples 100-130 mm off gave the curve 27 mm of error).
-      const bool have_before2 = have_before && before2_held && b.state == MarkerState::kMeasured &&
+      const bool have_before2 = have_before && before2_in_ring &&
+                                b.state == MarkerState::kMeasured &&
                                 b2.state == MarkerState::kMeasured;
       bool all_predicted = have_pred;
       for (std::size_t j = 1; j <= gap && all_predicted; ++j) {

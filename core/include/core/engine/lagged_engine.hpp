@@ -108,6 +108,10 @@ class LaggedEngine {
   [[nodiscard]] std::size_t slot_back(std::size_t k) const noexcept {
     return (head_ + kSlots - k) % kSlots;
   }
+  /// Marker m's output position k frames back.
+  [[nodiscard]] Vec3f& held_mm(std::size_t m, std::size_t k) noexcept {
+    return ring_[slot_back(k)].markers[m].pos_mm;
+  }
 
   static constexpr std::size_t kSlots = static_cast<std::size_t>(kMaxLagFrames) + 2;
   Engine engine_;
