@@ -312,11 +312,12 @@ SimResult score_outputs(const Recording& truth, const std::vector<int>& model_in
           if (trace_fill) {
             std::fprintf(stderr,
                          "fill frame %zu %s: gap %.0f ms, error %.2f mm, state %d, out (%.1f %.1f "
-                         "%.1f) truth (%.1f %.1f %.1f)\n",
+                         "%.1f) truth (%.1f %.1f %.1f) closed %d\n",
                          f, marker_name(model, m).c_str(), gl, e, static_cast<int>(s.state),
                          static_cast<double>(s.pos_mm.x()), static_cast<double>(s.pos_mm.y()),
                          static_cast<double>(s.pos_mm.z()), static_cast<double>(t.x()),
-                         static_cast<double>(t.y()), static_cast<double>(t.z()));
+                         static_cast<double>(t.y()), static_cast<double>(t.z()),
+                         static_cast<int>(gi.closed[f * markers + m]));
           }
           if (short_gap_frames > 0 && gi.closed[f * markers + m] != 0 &&
               gl * rate / 1000.0 < static_cast<double>(short_gap_frames) - 0.5) {
