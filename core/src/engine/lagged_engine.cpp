@@ -1,5 +1,7 @@
 #include "core/engine/lagged_engine.hpp"
 
+#include <algorithm>
+
 namespace core::engine {
 
 namespace {
@@ -186,7 +188,11 @@ void LaggedEngine::hermite_blend(std::size_t m, std::size_t late, std::size_t ga
     return Vec3f(held_mm(m, late + j) + ramp_from(ramp_frames, j) * err);
   };
   const Vec3f v0 = (before - before2) * span;  // per gap span (the curve's unit of time)
-  Vec3f v1 = (data - corrected(1)) * span;
+  // The end velocity over the corrected prediction's last three steps: one step carries the
+  // noise of a fit, or a drift that began one frame before the reappearance (the kneel's RHEE,
+  // seed 28: two steps of 7 and 10 mm of a heel at rest).
+  const std::size_t steps = std::min<std::size_t>(gap, 3);
+  Vec3f v1 = (data - corrected(steps)) * (span / static_cast<float>(steps));
   const float e2 = err.squaredNorm();
   // Where the measured start disagrees with the prediction's start, the curve is not trusted
   // either (a start that is not where the marker was: before close_gaps required two measured
@@ -295,20 +301,31 @@ LaggedEngine::Jump LaggedEngine::remove_jumps(std::size_t m, std::size_t late, s
   return first;
 }
 
-void LaggedEngine::remove_spikes(std::size_t m, std::size_t late, std::size_t gap,
-                                 const Vec3f& pred) noexcept {
-  // A held prediction that doubles back (further from the midpoint of the predictions on
-  // either side than they are from it, and by more than kBigJumpMm) is a one-frame glitch of
-  // its source (the serve's RUPA, seed 13: 102 mm off in the third of four frames, the
-  // others within 20 mm); it is replaced by the midpoint. The newer side of the newest held
-  // prediction is the engine's prediction at the reappearance.
-  for (std::size_t j = gap - 1; j >= 1; --j) {
+void LaggedEngine::remove_spikes(std::size_t m, std::size_t late, std::size_t from, std::size_t to,
+                                 const Vec3f& at_data) noexcept {
+  // A held prediction further than kBigJumpMm from the midpoint of the predictions on either
+  // side is a one-frame glitch of its source, replaced by the midpoint, where it doubles back
+  // (further from the midpoint than they are from it: the serve's RUPA, seed 13: 102 mm off in
+  // the third of four frames, the others within 20 mm) or where its deviation means an
+  // acceleration above kSpikeAccelMps2 and it is off the course of the two samples before it by
+  // more than kBigJumpMm (the sprint's RLEPI, seed 30, at 7 m/s: 27 and 26 mm off the midpoints,
+  // which does not double back at 28 mm a frame; a step, after which the predictions go on from
+  // where it went, is no spike, and the frame before it is on its course). Frames j = from down
+  // to to (j frames back from the reappearance); the newer side of j = 1 is `at_data`.
+  const float dt = 1.0F / engine_.config().rate_hz;
+  const float accel_dev_mm = 0.5F * kSpikeAccelMps2 * 1000.0F * dt * dt;
+  for (std::size_t j = from; j >= std::max<std::size_t>(to, 1); --j) {
     const Vec3f older = held_mm(m, late + j + 1);
-    const Vec3f newer = j > 1 ? held_mm(m, late + j - 1) : pred;
+    const Vec3f newer = j > 1 ? held_mm(m, late + j - 1) : at_data;
     Vec3f& q = held_mm(m, late + j);
     const Vec3f mid = 0.5F * (older + newer);
     const float dev = (q - mid).norm();
-    if (dev > kBigJumpMm && dev > 0.5F * (newer - older).norm()) {
+    if (dev <= kBigJumpMm) {
+      continue;
+    }
+    const bool off_course = late + j + 2 < written_ &&
+                            (q - (2.0F * older - held_mm(m, late + j + 2))).norm() > kBigJumpMm;
+    if (dev > 0.5F * (newer - older).norm() || (dev > accel_dev_mm && off_course)) {
       q = mid;
     }
   }
@@ -417,8 +434,13 @@ void LaggedEngine::close_gaps(std::size_t slot) noexcept {
       for (std::size_t j = 1; j <= gap && all_predicted; ++j) {
         all_predicted = ring_[slot_back(late + j)].markers[m].state == MarkerState::kPredicted;
       }
-      if (all_predicted) {
-        remove_spikes(m, late, gap, pred);
+      if (all_predicted && gap >= 2) {
+        // The glitches inside the gap first: the error at the reappearance may be taken from
+        // the newest two held predictions (reappearance_error), and the newest is checked
+        // against the estimate there.
+        remove_spikes(m, late, gap - 1, 2, pred);
+        err = reappearance_error(m, late, data, data - pred);
+        remove_spikes(m, late, 1, 1, data - err);
       }
       Jump jump;
       if (all_predicted && have_before) {

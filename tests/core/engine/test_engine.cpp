@@ -2597,9 +2597,9 @@ TEST_CASE("lag N anchors a gap of N - 1 frames on the measured samples already e
 namespace {
 
 // The turning rigid body of the jump test above (six markers, one cluster; distances with an
-// 8 mm spread), marker 0 sliding `slide_mm` across it in frames 10-40 (skin). `hide(f, k)`
-// says whether marker k is out of view in frame f. Returns marker 0's output and its truth in
-// every frame, at `lag`.
+// 8 mm spread), marker 0 sliding `slide_mm` across it in frames 10-40 (skin), the whole body
+// moving `along_mm` per frame along x. `hide(f, k)` says whether marker k is out of view in
+// frame f. Returns marker 0's output and its truth in every frame, at `lag`.
 struct SlideRun {
   std::vector<core::MarkerFrame> outs;
   std::vector<Vec3f> truth;
@@ -2610,7 +2610,8 @@ struct SlideRun {
 };
 
 template <typename Hide>
-SlideRun run_slide(float slide_mm, int lag, Hide hide, float noise_mm = 0.0F) {
+SlideRun run_slide(float slide_mm, int lag, Hide hide, float noise_mm = 0.0F,
+                   float along_mm = 0.0F) {
   const Scene s = turning_body();
   const Body& b = s.bodies[0];
   const core::engine::MarkerModel model = model_of(s, true, true, 0.3F, 8.0F);
@@ -2625,6 +2626,9 @@ SlideRun run_slide(float slide_mm, int lag, Hide hide, float noise_mm = 0.0F) {
     const float slide = slide_mm * std::clamp(static_cast<float>(f - 10) / 30.0F, 0.0F, 1.0F);
     const float a = b.spin_rad_per_frame * static_cast<float>(f);
     p[0] += Eigen::AngleAxisf(a, Vec3f::UnitZ()).toRotationMatrix() * Vec3f(-slide, 0, 0);
+    for (Vec3f& q : p) {
+      q.x() += along_mm * static_cast<float>(f);
+    }
     r.truth.push_back(p[0]);
     for (std::size_t k = 1; k < 6 && noise_mm > 0.0F; ++k) {
       p[k] += Vec3f(noise(rng), noise(rng), noise(rng));
@@ -2645,12 +2649,20 @@ TEST_CASE("lag N replaces a one-frame glitch of the held predictions", "[engine]
   // marker 0 sits after its slide. The held predictions jump there and back: the glitch,
   // further from its neighbours' midpoint than they are from it, is replaced by the midpoint
   // (without that it stays: the jump and the jump back cancel, and the reappearance is met).
+  // With the body moving 40 mm per frame (8 m/s) the glitch does not double back (its
+  // neighbours are 80 mm apart); its deviation from their midpoint (the acceleration it
+  // means, over kSpikeAccelMps2) and from the course of the two frames before it give it away.
   const int lag = GENERATE(0, 20);
-  const SlideRun r = run_slide(20.0F, lag, [](int f, std::size_t k) {
-    return (k == 0 && f >= 60 && f < 74) || ((k == 1 || k == 2) && f == 66) ||
-           ((k == 4 || k == 5) && f >= 30 && f < 62);
-  });
-  INFO("lag " << lag << ": error in frame 66 " << r.error(66) << " mm");
+  const float along = GENERATE(0.0F, 40.0F);
+  const SlideRun r = run_slide(
+      20.0F, lag,
+      [](int f, std::size_t k) {
+        return (k == 0 && f >= 60 && f < 74) || ((k == 1 || k == 2) && f == 66) ||
+               ((k == 4 || k == 5) && f >= 30 && f < 62);
+      },
+      0.0F, along);
+  INFO("lag " << lag << ", " << along << " mm per frame: error in frame 66 " << r.error(66)
+              << " mm");
   float worst = 0.0F;
   for (int f = 60; f < 74; ++f) {
     REQUIRE(core::has_position(r.outs[static_cast<std::size_t>(f)].markers[0].state));

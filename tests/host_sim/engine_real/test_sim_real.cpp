@@ -444,7 +444,7 @@ TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real
   // tennis 2.5x (6.93 -> 2.73 mm). Walk 1.4x (1.92 -> 1.36 mm; target 2x NOT met on seed 1):
   // lag 6 fills better than before the weighted neighbour fit (2.05 mm), but lag 0 gained more
   // (7.21 mm before, 3.5x then); the held guard is 1.3x. Pooled over seeds 1-16
-  // (docs/ENGINE.md): kneel 2.17x, walk 2.61x, tennis 2.23x (1.50x before session 16).
+  // (docs/ENGINE.md): kneel 2.21x, walk 2.49x, tennis 2.33x (1.50x before session 16).
   check_lag_gain("aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24,
                  2.0);
   check_lag_gain(
@@ -455,11 +455,11 @@ TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real
 
 TEST_CASE("lag N: at the largest lags the curve does not swing the fill off", "[sim][real][lag]") {
   // Lags of about 50 frames: the serve at 50 Hz (0.98 s), the sprint at 250 Hz (0.2 s).
-  // Measured (seed 1): the serve 1.3x (48.43 -> 37.14 mm), the sprint 1.0x (6.63 -> 6.76 mm,
-  // the lagged fill a little worse). In session 15, before the Hermite blend was bounded to
-  // gaps of 0.12 s (kHermiteMaxS), the curve swung far off over the long gaps: the serve 1.1x
-  // (45.78 mm), the sprint 0.4x (18.17 mm). Pooled over seeds 1-16 (docs/ENGINE.md): the serve
-  // 1.34x, the sprint 1.29x (target 2x NOT met).
+  // Measured (seed 1): the serve 1.3x (48.43 -> 37.13 mm), the sprint 1.0x (6.63 -> 6.63 mm).
+  // In session 15, before the Hermite blend was bounded to gaps of 0.12 s (kHermiteMaxS), the
+  // curve swung far off over the long gaps: the serve 1.1x (45.78 mm), the sprint 0.4x
+  // (18.17 mm). Pooled over seeds 1-16 (docs/ENGINE.md): the serve 1.34x, the sprint 1.25x
+  // (target 2x NOT met).
   check_lag_gain("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d", 49, 1.2);
   check_lag_gain("keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 50, 0.9);
 }
@@ -480,6 +480,30 @@ TEST_CASE("lag N: a jump of the held predictions is taken out before the gap is 
                        Case{"opensim-org+opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/"
                             "subject01_walk.trc",
                             6, 4, 5.0}}) {
+    INFO(c.rel << " seed " << c.seed);
+    const engine::SimResult r = simulate(c.rel, engine::FaultProfile{}, 0, 0, c.lag, c.seed).result;
+    REQUIRE(r.short_gap_n > 0);
+    CHECK(r.short_gap_rmse_mm >= c.min_ratio * r.lag_short_gap_rmse_mm);
+  }
+}
+
+TEST_CASE("lag N: a glitch at speed and a drift in the last frames do not lead the fill off",
+          "[sim][real][lag]") {
+  // The sprint's seed 30 at lag 25: RLEPI at 7 m/s, its held predictions with two glitches of
+  // 26-27 mm that do not double back (rule 7 of session 17, kSpikeAccelMps2): 2.2x (0.9x
+  // before, 12.06 -> 13.41 mm). The kneel's seed 28 at lag 24: RHEE at rest, its neighbour fit
+  // stepping 7 and 10 mm in the gap's last two frames (rule 8, the curve's end velocity over
+  // three steps): 1.2x (0.8x before, 1.66 -> 2.15 mm).
+  struct Case {
+    const char* rel;
+    int lag;
+    std::uint64_t seed;
+    double min_ratio;
+  };
+  for (const Case c :
+       {Case{"keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 25, 30, 1.8},
+        Case{"aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24, 28,
+             1.0}}) {
     INFO(c.rel << " seed " << c.seed);
     const engine::SimResult r = simulate(c.rel, engine::FaultProfile{}, 0, 0, c.lag, c.seed).result;
     REQUIRE(r.short_gap_n > 0);

@@ -59,6 +59,12 @@ inline constexpr float kBigJumpMm = 15.0F;
 /// 0.78x -> 1.31x, the sprint 0.92x -> 1.29x, the kneel 2.55x -> 2.24x, the arm 2.51x ->
 /// 2.52x (0.2 s: the sprint 0.92x, the kneel 2.55x).
 inline constexpr float kHermiteMaxS = 0.12F;
+/// A held prediction whose deviation from its neighbours' midpoint means an acceleration above
+/// this (m/s^2: 100 g, beyond a marker on a body; 8 mm at 250 Hz, 200 mm at 50 Hz) is a glitch
+/// when it is off the course of the two samples before it too (remove_spikes). Pooled over
+/// fault seeds 17-32 (docs/ENGINE.md): the sprint at lag 25 1.60x -> 1.82x; 300 m/s^2 took the
+/// serve at lag 5 from 2.29x to 2.11x (seeds 1-16), a racket arm's real bends at 50 Hz.
+inline constexpr float kSpikeAccelMps2 = 1000.0F;
 
 class LaggedEngine {
  public:
@@ -101,7 +107,8 @@ class LaggedEngine {
                                          const Vec3f& err) const noexcept;
   void smooth_predictions(std::size_t m, std::size_t late, std::size_t gap,
                           const Vec3f& pred) noexcept;
-  void remove_spikes(std::size_t m, std::size_t late, std::size_t gap, const Vec3f& pred) noexcept;
+  void remove_spikes(std::size_t m, std::size_t late, std::size_t from, std::size_t to,
+                     const Vec3f& at_data) noexcept;
   Jump remove_jumps(std::size_t m, std::size_t late, std::size_t gap, const Vec3f& before,
                     const Vec3f& pred, const Vec3f& data, Vec3f* err) noexcept;
   void emit(MarkerFrame& out) noexcept;
