@@ -342,15 +342,32 @@ void LaggedEngine::smooth_predictions(std::size_t m, std::size_t late, std::size
   // where a step is further than kBigJumpMm from the extrapolation of the two before it (kJumpMm at
   // the reappearance, as remove_jumps checks); close_gaps does not call it after a jump
   // remove_jumps found either. Smoothed, a jump spreads into the frames around it.
-  std::array<Vec3f, kSlots> q{};
-  q[0] = pred;
+  // First a median of 3 (per axis, over every held prediction but the oldest; the newest's
+  // newer neighbour is the engine's prediction at the reappearance): a fit's noise has one-frame
+  // outliers that the step test would take for a jump and the smoother would spread (the arm's E,
+  // seed 47, hidden 17 frames at 200 Hz, its fit 1-9 mm off with second differences of up to 19
+  // mm); a step, and a path monotone in an axis, pass it.
+  std::array<Vec3f, kSlots> raw{};
+  raw[0] = pred;
   for (std::size_t j = 1; j <= gap; ++j) {
-    q[j] = held_mm(m, late + j);
+    raw[j] = held_mm(m, late + j);
+  }
+  std::array<Vec3f, kSlots> q = raw;
+  for (std::size_t j = 1; j < gap; ++j) {
+    for (int d = 0; d < 3; ++d) {
+      const float a = raw[j - 1][d];
+      const float b = raw[j][d];
+      const float c = raw[j + 1][d];
+      q[j][d] = std::max(std::min(a, b), std::min(std::max(a, b), c));
+    }
   }
   for (std::size_t j = 0; j + 2 <= gap; ++j) {
     if ((q[j] - (2.0F * q[j + 1] - q[j + 2])).norm() > (j == 0 ? kJumpMm : kBigJumpMm)) {
       return;
     }
+  }
+  for (std::size_t j = 1; j < gap; ++j) {
+    held_mm(m, late + j) = q[j];
   }
   for (std::size_t j = 2; j + 2 <= gap; ++j) {
     Vec3f v;

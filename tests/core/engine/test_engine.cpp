@@ -3,6 +3,7 @@
 // identification, lag-N interpolation, the no-model mode.
 #include <algorithm>
 #include <catch2/catch.hpp>
+#include <functional>
 #include <initializer_list>
 #include <memory>
 #include <random>
@@ -2610,8 +2611,8 @@ struct SlideRun {
 };
 
 template <typename Hide>
-SlideRun run_slide(float slide_mm, int lag, Hide hide, float noise_mm = 0.0F,
-                   float along_mm = 0.0F) {
+SlideRun run_slide(float slide_mm, int lag, Hide hide, float noise_mm = 0.0F, float along_mm = 0.0F,
+                   const std::function<Vec3f(int)>& mates_offset = std::function<Vec3f(int)>()) {
   const Scene s = turning_body();
   const Body& b = s.bodies[0];
   const core::engine::MarkerModel model = model_of(s, true, true, 0.3F, 8.0F);
@@ -2632,6 +2633,9 @@ SlideRun run_slide(float slide_mm, int lag, Hide hide, float noise_mm = 0.0F,
     r.truth.push_back(p[0]);
     for (std::size_t k = 1; k < 6 && noise_mm > 0.0F; ++k) {
       p[k] += Vec3f(noise(rng), noise(rng), noise(rng));
+    }
+    for (std::size_t k = 1; k < 6 && mates_offset; ++k) {
+      p[k] += mates_offset(f);
     }
     for (std::size_t k = 0; k < 6; ++k) {
       fb.hidden[k] = hide(f, k);
@@ -2699,6 +2703,34 @@ TEST_CASE("lag N smooths the noise of the held predictions", "[engine][lag]") {
   const double rms_lag = std::sqrt(se_lag / 25.0);
   INFO("RMS over the gap: real time " << rms_rt << " mm, lag 30 " << rms_lag << " mm");
   CHECK(rms_lag < 0.8 * rms_rt);
+}
+
+TEST_CASE("lag N takes one-frame outliers of a fit out before smoothing", "[engine][lag]") {
+  // The smoother's scene, with every mate's point 10 mm off in frames 66 and 76 of the gap (a
+  // frame-wide outlier): the fit follows them, its second differences there (20 mm) stop the
+  // smoother (as a jump would), and the spike rule (15 mm from the midpoint) leaves them. The
+  // median of 3 before the smoother takes them out (measured: 9.6 and 9.7 mm off without it,
+  // 1.2 and 1.7 mm with it).
+  const auto hide = [](int f, std::size_t k) { return k == 0 && f >= 60 && f < 85; };
+  const auto kick = [](int f) {
+    return (f == 66 || f == 76) ? Vec3f(8.0F, 6.0F, 0.0F) : Vec3f::Zero();
+  };
+  const SlideRun rt = run_slide(0.0F, 0, hide, 1.0F, 0.0F, kick);
+  const SlideRun lagged = run_slide(0.0F, 30, hide, 1.0F, 0.0F, kick);
+  double se_rt = 0.0;
+  double se_lag = 0.0;
+  for (int f = 60; f < 85; ++f) {
+    REQUIRE(lagged.outs[static_cast<std::size_t>(f)].markers[0].state ==
+            MarkerState::kInterpolated);
+    se_rt += static_cast<double>(rt.error(f) * rt.error(f));
+    se_lag += static_cast<double>(lagged.error(f) * lagged.error(f));
+  }
+  INFO("frames 66 and 76: real time " << rt.error(66) << ", " << rt.error(76) << " mm, lag 30 "
+                                      << lagged.error(66) << ", " << lagged.error(76) << " mm");
+  CHECK(rt.error(66) > 8.0F);
+  CHECK(lagged.error(66) < 3.0F);
+  CHECK(lagged.error(76) < 3.0F);
+  CHECK(std::sqrt(se_lag) < 0.5 * std::sqrt(se_rt));
 }
 
 TEST_CASE("lag N keeps the corrected predictions over a gap too long for the curve",

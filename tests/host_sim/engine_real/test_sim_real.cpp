@@ -444,7 +444,7 @@ TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real
   // tennis 2.5x (6.93 -> 2.73 mm). Walk 1.4x (1.92 -> 1.36 mm; target 2x NOT met on seed 1):
   // lag 6 fills better than before the weighted neighbour fit (2.05 mm), but lag 0 gained more
   // (7.21 mm before, 3.5x then); the held guard is 1.3x. Pooled over seeds 1-16
-  // (docs/ENGINE.md): kneel 2.21x, walk 2.49x, tennis 2.33x (1.50x before session 16).
+  // (docs/ENGINE.md): kneel 2.25x, walk 2.54x, tennis 2.33x (1.50x before session 16).
   check_lag_gain("aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24,
                  2.0);
   check_lag_gain(
