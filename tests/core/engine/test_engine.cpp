@@ -2645,6 +2645,24 @@ SlideRun run_slide(float slide_mm, int lag, Hide hide, float noise_mm = 0.0F, fl
   return r;
 }
 
+// Sums of squared errors of marker 0 over frames [from, to) in real time and lagged; every
+// lagged sample there must be interpolated.
+struct GapSquares {
+  double rt = 0.0;
+  double lagged = 0.0;
+};
+
+GapSquares gap_squares(const SlideRun& rt, const SlideRun& lagged, int from, int to) {
+  GapSquares g;
+  for (int f = from; f < to; ++f) {
+    REQUIRE(lagged.outs[static_cast<std::size_t>(f)].markers[0].state ==
+            MarkerState::kInterpolated);
+    g.rt += static_cast<double>(rt.error(f) * rt.error(f));
+    g.lagged += static_cast<double>(lagged.error(f) * lagged.error(f));
+  }
+  return g;
+}
+
 }  // namespace
 
 TEST_CASE("lag N replaces a one-frame glitch of the held predictions", "[engine][lag]") {
@@ -2691,16 +2709,9 @@ TEST_CASE("lag N smooths the noise of the held predictions", "[engine][lag]") {
   const auto hide = [](int f, std::size_t k) { return k == 0 && f >= 60 && f < 85; };
   const SlideRun rt = run_slide(0.0F, 0, hide, 1.0F);
   const SlideRun lagged = run_slide(0.0F, 30, hide, 1.0F);
-  double se_rt = 0.0;
-  double se_lag = 0.0;
-  for (int f = 60; f < 85; ++f) {
-    REQUIRE(lagged.outs[static_cast<std::size_t>(f)].markers[0].state ==
-            MarkerState::kInterpolated);
-    se_rt += static_cast<double>(rt.error(f) * rt.error(f));
-    se_lag += static_cast<double>(lagged.error(f) * lagged.error(f));
-  }
-  const double rms_rt = std::sqrt(se_rt / 25.0);
-  const double rms_lag = std::sqrt(se_lag / 25.0);
+  const GapSquares g = gap_squares(rt, lagged, 60, 85);
+  const double rms_rt = std::sqrt(g.rt / 25.0);
+  const double rms_lag = std::sqrt(g.lagged / 25.0);
   INFO("RMS over the gap: real time " << rms_rt << " mm, lag 30 " << rms_lag << " mm");
   CHECK(rms_lag < 0.8 * rms_rt);
 }
@@ -2717,20 +2728,13 @@ TEST_CASE("lag N takes one-frame outliers of a fit out before smoothing", "[engi
   };
   const SlideRun rt = run_slide(0.0F, 0, hide, 1.0F, 0.0F, kick);
   const SlideRun lagged = run_slide(0.0F, 30, hide, 1.0F, 0.0F, kick);
-  double se_rt = 0.0;
-  double se_lag = 0.0;
-  for (int f = 60; f < 85; ++f) {
-    REQUIRE(lagged.outs[static_cast<std::size_t>(f)].markers[0].state ==
-            MarkerState::kInterpolated);
-    se_rt += static_cast<double>(rt.error(f) * rt.error(f));
-    se_lag += static_cast<double>(lagged.error(f) * lagged.error(f));
-  }
+  const GapSquares g = gap_squares(rt, lagged, 60, 85);
   INFO("frames 66 and 76: real time " << rt.error(66) << ", " << rt.error(76) << " mm, lag 30 "
                                       << lagged.error(66) << ", " << lagged.error(76) << " mm");
   CHECK(rt.error(66) > 8.0F);
   CHECK(lagged.error(66) < 3.0F);
   CHECK(lagged.error(76) < 3.0F);
-  CHECK(std::sqrt(se_lag) < 0.5 * std::sqrt(se_rt));
+  CHECK(std::sqrt(g.lagged) < 0.5 * std::sqrt(g.rt));
 }
 
 TEST_CASE("lag N keeps the corrected predictions over a gap too long for the curve",

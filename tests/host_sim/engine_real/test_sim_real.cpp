@@ -426,11 +426,11 @@ TEST_CASE("identification from scratch with a model learned from another part of
 
 namespace {
 
-// Default faults, seed 1, at `lag`: the real-time RMSE of the gaps shorter than the lag must be
-// at least `min_ratio` times the lagged one.
-void check_lag_gain(const char* rel, int lag, double min_ratio) {
-  INFO(rel << " at lag " << lag);
-  const engine::SimResult r = simulate(rel, engine::FaultProfile{}, 0, 0, lag).result;
+// Default faults at `lag`: the real-time RMSE of the gaps shorter than the lag must be at least
+// `min_ratio` times the lagged one.
+void check_lag_gain(const char* rel, int lag, double min_ratio, std::uint64_t seed = 1) {
+  INFO(rel << " at lag " << lag << ", seed " << seed);
+  const engine::SimResult r = simulate(rel, engine::FaultProfile{}, 0, 0, lag, seed).result;
   REQUIRE(r.short_gap_n > 0);
   REQUIRE(r.lag_short_gap_n == r.short_gap_n);
   CHECK(r.short_gap_rmse_mm >= min_ratio * r.lag_short_gap_rmse_mm);
@@ -470,21 +470,10 @@ TEST_CASE("lag N: a jump of the held predictions is taken out before the gap is 
   // the error at the reappearance is not the error of the frames before the jump. Measured:
   // the sprint's seed 8 at lag 10 (LELB, 54 mm jump at the reappearance) 2.9x (1.3x without);
   // the walk's seed 4 at lag 6 7.4x (1.4x without).
-  struct Case {
-    const char* rel;
-    int lag;
-    std::uint64_t seed;
-    double min_ratio;
-  };
-  for (const Case c : {Case{"keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 10, 8, 2.5},
-                       Case{"opensim-org+opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/"
-                            "subject01_walk.trc",
-                            6, 4, 5.0}}) {
-    INFO(c.rel << " seed " << c.seed);
-    const engine::SimResult r = simulate(c.rel, engine::FaultProfile{}, 0, 0, c.lag, c.seed).result;
-    REQUIRE(r.short_gap_n > 0);
-    CHECK(r.short_gap_rmse_mm >= c.min_ratio * r.lag_short_gap_rmse_mm);
-  }
+  check_lag_gain("keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 10, 2.5, 8);
+  check_lag_gain(
+      "opensim-org+opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/subject01_walk.trc", 6,
+      5.0, 4);
 }
 
 TEST_CASE("lag N: a glitch at speed and a drift in the last frames do not lead the fill off",
@@ -494,21 +483,9 @@ TEST_CASE("lag N: a glitch at speed and a drift in the last frames do not lead t
   // before, 12.06 -> 13.41 mm). The kneel's seed 28 at lag 24: RHEE at rest, its neighbour fit
   // stepping 7 and 10 mm in the gap's last two frames (rule 8, the curve's end velocity over
   // three steps): 1.2x (0.8x before, 1.66 -> 2.15 mm).
-  struct Case {
-    const char* rel;
-    int lag;
-    std::uint64_t seed;
-    double min_ratio;
-  };
-  for (const Case c :
-       {Case{"keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 25, 30, 1.8},
-        Case{"aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24, 28,
-             1.0}}) {
-    INFO(c.rel << " seed " << c.seed);
-    const engine::SimResult r = simulate(c.rel, engine::FaultProfile{}, 0, 0, c.lag, c.seed).result;
-    REQUIRE(r.short_gap_n > 0);
-    CHECK(r.short_gap_rmse_mm >= c.min_ratio * r.lag_short_gap_rmse_mm);
-  }
+  check_lag_gain("keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 25, 1.8, 30);
+  check_lag_gain("aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24,
+                 1.0, 28);
 }
 
 TEST_CASE("lag N: look-back corrections raise the identification of the lagged output",
