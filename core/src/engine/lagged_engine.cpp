@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "core/dsp/rigid_fit.hpp"
+
 namespace core::engine {
 
 namespace {
@@ -11,6 +13,9 @@ namespace {
 float ramp(std::size_t gap, std::size_t j) noexcept {
   return static_cast<float>(gap + 1 - j) / static_cast<float>(gap + 1);
 }
+
+// Keeps a partner's weight finite for a noiseless model (mm^2; as the engine's neighbour fit).
+constexpr float kMinWeightStd2Mm2 = 1.0e-6F;
 
 // The same from `from` frames back (a jump inside the gap) to the reappearance, 0 before.
 float ramp_from(std::size_t from, std::size_t j) noexcept {
@@ -45,6 +50,7 @@ void LaggedEngine::reset() noexcept {
     c.clear();
   }
   corrected_samples_ = 0;
+  two_sided_fills_ = 0;
 }
 
 bool LaggedEngine::step(const PointFrame& in, MarkerFrame& out) noexcept {
@@ -382,7 +388,98 @@ void LaggedEngine::smooth_predictions(std::size_t m, std::size_t late, std::size
   }
 }
 
+bool LaggedEngine::two_sided_fit(std::size_t m, std::size_t late, std::size_t gap,
+                                 const Vec3f& data) noexcept {
+  // With both ends of the gap measured, the marker's constraint partners measured at both ends
+  // and in a gap frame carry it there twice: a rigid fit of their positions at the measured
+  // start onto theirs in that frame moves the marker's start position, one from the
+  // reappearance moves its measured position there. The two are blended by the time from
+  // either end (each exact at its own end), and the result by kTwoSidedShare into the held
+  // predictions once close_gaps has taken their spikes and jumps out and smoothed them; the
+  // error at the reappearance shrinks by the same share before the correction. The real-time fits
+  // carry the start only (the engine has no later frame), so their error grows over the gap
+  // wherever the partners do not move rigidly with the marker (skin, a joint between them).
+  // The partners: up to kTwoSidedPartners with the smallest distance std, weighted by
+  // 1 / (std^2 + 2 noise^2) as the engine's neighbour fit is; every gap frame needs three of
+  // them measured and a fit, or the held predictions stay as they are (as they do when the
+  // step's budget of kTwoSidedFitsPerStep fits cannot cover the gap).
+  const std::size_t kb = late + gap + 1;  // the measured sample before the gap
+  const MarkerModel& model = engine_.model();
+  const auto measured = [&](std::size_t u, std::size_t k) {
+    return ring_[slot_back(k)].markers[u].state == MarkerState::kMeasured;
+  };
+  std::array<std::size_t, kTwoSidedPartners> partner{};
+  std::array<float, kTwoSidedPartners> std_mm{};
+  std::size_t np = 0;
+  for (const DistanceConstraint& c : model.constraints) {
+    if (c.a != m && c.b != m) {
+      continue;
+    }
+    const std::size_t u = c.a == m ? c.b : c.a;
+    if (!measured(u, kb) || !measured(u, late)) {
+      continue;
+    }
+    // Insertion into the partners sorted by std (the steadiest kTwoSidedPartners kept).
+    std::size_t at = np;
+    while (at > 0 && std_mm[at - 1] > c.std_mm) {
+      --at;
+    }
+    if (at >= kTwoSidedPartners) {
+      continue;
+    }
+    for (std::size_t i = std::min(np, kTwoSidedPartners - 1); i > at; --i) {
+      partner[i] = partner[i - 1];
+      std_mm[i] = std_mm[i - 1];
+    }
+    partner[at] = u;
+    std_mm[at] = c.std_mm;
+    np = std::min(np + 1, kTwoSidedPartners);
+  }
+  if (np < 3 || 2 * gap > fits_left_) {
+    return false;
+  }
+  fits_left_ -= 2 * gap;
+  std::array<Vec3f, kTwoSidedPartners> at_start{};
+  std::array<Vec3f, kTwoSidedPartners> at_end{};
+  std::array<Vec3f, kTwoSidedPartners> now{};
+  std::array<float, kTwoSidedPartners> weight{};
+  const float noise2 = model.noise_mm * model.noise_mm;
+  for (std::size_t i = 0; i < np; ++i) {
+    at_start[i] = held_mm(partner[i], kb);
+    at_end[i] = held_mm(partner[i], late);
+    weight[i] = 1.0F / (std_mm[i] * std_mm[i] + 2.0F * noise2 + kMinWeightStd2Mm2);
+  }
+  const Vec3f start = held_mm(m, kb);
+  std::array<Vec3f, kSlots> fit{};
+  for (std::size_t j = 1; j <= gap; ++j) {
+    std::uint32_t mask = 0;
+    for (std::size_t i = 0; i < np; ++i) {
+      if (measured(partner[i], late + j)) {
+        mask |= 1U << i;
+        now[i] = held_mm(partner[i], late + j);
+      }
+    }
+    const dsp::RigidFitResult from_start =
+        dsp::fit_rigid_weighted(at_start.data(), now.data(), weight.data(), np, mask);
+    const dsp::RigidFitResult from_end =
+        dsp::fit_rigid_weighted(at_end.data(), now.data(), weight.data(), np, mask);
+    if (from_start.status != dsp::RigidFitStatus::kOk ||
+        from_end.status != dsp::RigidFitStatus::kOk) {
+      return false;
+    }
+    const float r = ramp(gap, j);  // 1 at the reappearance
+    fit[j] = (1.0F - r) * from_start.transform.apply(start) + r * from_end.transform.apply(data);
+  }
+  for (std::size_t j = 1; j <= gap; ++j) {
+    Vec3f& q = held_mm(m, late + j);
+    q += kTwoSidedShare * (fit[j] - q);
+  }
+  ++two_sided_fills_;
+  return true;
+}
+
 void LaggedEngine::close_gaps(std::size_t slot) noexcept {
+  fits_left_ = kTwoSidedFitsPerStep;
   MarkerFrame& cur = ring_[slot];
   const std::size_t n = engine_.marker_count();
   for (std::size_t m = 0; m < n; ++m) {
@@ -465,6 +562,14 @@ void LaggedEngine::close_gaps(std::size_t slot) noexcept {
       }
       if (all_predicted && jump.at == 0) {
         smooth_predictions(m, late, gap, pred);
+      }
+      if (all_predicted && have_before && b.state == MarkerState::kMeasured &&
+          two_sided_fit(m, late, gap, data)) {
+        // The blend's own error at the reappearance (the fit's is 0).
+        err *= 1.0F - kTwoSidedShare;
+        if (jump.at == 0) {
+          smooth_predictions(m, late, gap, data - err);
+        }
       }
       // After a jump inside the gap the correction grows from the jump (kBigJumpMm).
       const std::size_t ramp_frames = jump.at > 0 ? jump.at : gap;

@@ -2737,6 +2737,87 @@ TEST_CASE("lag N takes one-frame outliers of a fit out before smoothing", "[engi
   CHECK(std::sqrt(g.lagged) < 0.5 * std::sqrt(g.rt));
 }
 
+TEST_CASE("lag N carries a marker through its gap on its neighbours from both ends",
+          "[engine][lag]") {
+  // The turning rigid body spinning 0.04 rad per frame; marker 0, hidden in frames 60-99 (its
+  // five mates in view), slides 20 mm across the body meanwhile (skin): the engine's rigid fit
+  // puts it where the layout has it, and the error at the reappearance, corrected along the
+  // gap in world coordinates, points elsewhere as the body turns 1.6 rad. The two-sided fit
+  // moves the start with the mates from the start and the reappearance with them from the
+  // reappearance, blended by the time from either end, and that by kTwoSidedShare into the held
+  // predictions (measured at worst: real time 19.5 mm, lag 50 7.9 mm without the fit, 3.1 mm
+  // with it).
+  Scene s = turning_body();
+  s.bodies[0].spin_rad_per_frame = 0.04F;
+  const Body& b = s.bodies[0];
+  const core::engine::MarkerModel model = model_of(s, true, true, 0.3F, 8.0F);
+  const auto positions = [&](int f) {
+    std::vector<Vec3f> p = s.positions(f);
+    const float slide = 20.0F * std::clamp(static_cast<float>(f - 60) / 40.0F, 0.0F, 1.0F);
+    const float a = b.spin_rad_per_frame * static_cast<float>(f);
+    p[0] += Eigen::AngleAxisf(a, Vec3f::UnitZ()).toRotationMatrix() * Vec3f(-slide, 0, 0);
+    return p;
+  };
+  for (const int lag : {0, 50}) {
+    auto le = std::make_unique<core::engine::LaggedEngine>();
+    REQUIRE(le->configure(model, config200(), lag) == core::Status::kOk);
+    FrameBuilder fb(6);
+    const std::vector<core::MarkerFrame> outs = lag_outputs(*le, 140, [&](int f) {
+      fb.hidden[0] = f >= 60 && f < 100;
+      return fb.build(positions(f), static_cast<std::uint64_t>(f + 1));
+    });
+    float worst = 0.0F;
+    for (int f = 60; f < 100; ++f) {
+      const core::MarkerSample& m0 = outs[static_cast<std::size_t>(f)].markers[0];
+      REQUIRE(core::has_position(m0.state));
+      worst = std::max(worst, (m0.pos_mm - positions(f)[0]).norm());
+    }
+    INFO("lag " << lag << ": worst error over the gap " << worst << " mm");
+    if (lag == 0) {
+      CHECK(worst > 15.0F);
+    } else {
+      CHECK(worst < 5.0F);
+    }
+  }
+}
+
+TEST_CASE("lag N bounds the two-sided fits of one step", "[engine][lag]") {
+  // One rigid body of 12 markers; markers 0-5 hidden in frames 60-104 (45 frames) come back
+  // together at lag 50. Each closure needs 90 fits; kTwoSidedFitsPerStep (400) covers four, the
+  // other two keep the held predictions (the rigid fit of the visible mates, exact here).
+  Scene s;
+  s.marker_count = 12;
+  Body b;
+  for (int i = 0; i < 12; ++i) {
+    b.markers.push_back(i);
+    const float a = 0.52F * static_cast<float>(i);
+    b.local.emplace_back(80.0F * std::cos(a), 70.0F * std::sin(a),
+                         static_cast<float>((i * 37) % 90));
+  }
+  b.origin = Vec3f(0, 0, 1000);
+  b.vel_mm_per_frame = Vec3f(2.0F, 1.0F, 0.0F);
+  b.spin_rad_per_frame = 0.02F;
+  s.bodies = {b};
+  const core::engine::MarkerModel model = model_of(s, true, true);
+  auto le = std::make_unique<core::engine::LaggedEngine>();
+  REQUIRE(le->configure(model, config200(), 50) == core::Status::kOk);
+  FrameBuilder fb(12);
+  const std::vector<core::MarkerFrame> outs = lag_outputs(*le, 170, [&](int f) {
+    for (std::size_t k = 0; k < 6; ++k) {
+      fb.hidden[k] = f >= 60 && f < 105;
+    }
+    return fb.build(s.positions(f), static_cast<std::uint64_t>(f + 1));
+  });
+  CHECK(le->two_sided_fills() == 4);
+  for (int f = 60; f < 105; ++f) {
+    for (std::size_t k = 0; k < 6; ++k) {
+      const core::MarkerSample& ms = outs[static_cast<std::size_t>(f)].markers[k];
+      REQUIRE(ms.state == MarkerState::kInterpolated);
+      REQUIRE((ms.pos_mm - s.positions(f)[k]).norm() < 1.0F);
+    }
+  }
+}
+
 TEST_CASE("lag N keeps the corrected predictions over a gap too long for the curve",
           "[engine][lag]") {
   // The turning rigid body also moves 20 mm per frame along x until frame 60, then stops

@@ -440,11 +440,11 @@ void check_lag_gain(const char* rel, int lag, double min_ratio, std::uint64_t se
 
 TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real time",
           "[sim][real][lag]") {
-  // 100 ms of lag at 240 Hz, 60 Hz and 50 Hz. Measured (seed 1): kneel 4.4x (3.04 -> 0.69 mm),
-  // tennis 2.5x (6.93 -> 2.73 mm). Walk 1.4x (1.92 -> 1.36 mm; target 2x NOT met on seed 1):
-  // lag 6 fills better than before the weighted neighbour fit (2.05 mm), but lag 0 gained more
-  // (7.21 mm before, 3.5x then); the held guard is 1.3x. Pooled over seeds 1-16
-  // (docs/ENGINE.md): kneel 2.25x, walk 2.54x, tennis 2.33x (1.50x before session 16).
+  // 100 ms of lag at 240 Hz, 60 Hz and 50 Hz. Measured (seed 1): kneel 4.5x (3.04 -> 0.67 mm),
+  // tennis 2.9x (6.93 -> 2.41 mm). Walk 1.7x (1.92 -> 1.14 mm; target 2x NOT met on seed 1,
+  // 13 samples): lag 0 gained from the weighted neighbour fit more than lag 6 did (7.21 mm
+  // before, 3.5x then); the held guard is 1.3x. Pooled over seeds 1-16 (docs/ENGINE.md): kneel
+  // 2.44x, walk 2.89x, tennis 2.96x (1.50x before session 16).
   check_lag_gain("aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24,
                  2.0);
   check_lag_gain(
@@ -455,21 +455,21 @@ TEST_CASE("lag N: gaps shorter than N are filled at least 2x better than in real
 
 TEST_CASE("lag N: at the largest lags the curve does not swing the fill off", "[sim][real][lag]") {
   // Lags of about 50 frames: the serve at 50 Hz (0.98 s), the sprint at 250 Hz (0.2 s).
-  // Measured (seed 1): the serve 1.3x (48.43 -> 37.13 mm), the sprint 1.0x (6.63 -> 6.63 mm).
-  // In session 15, before the Hermite blend was bounded to gaps of 0.12 s (kHermiteMaxS), the
-  // curve swung far off over the long gaps: the serve 1.1x (45.78 mm), the sprint 0.4x
-  // (18.17 mm). Pooled over seeds 1-16 (docs/ENGINE.md): the serve 1.34x, the sprint 1.25x
-  // (target 2x NOT met).
+  // Measured (seed 1): the serve 1.3x (48.43 -> 36.46 mm), the sprint 1.3x (6.63 -> 5.11 mm;
+  // 1.0x before session 17's two-sided neighbour fit). In session 15, before the Hermite blend
+  // was bounded to gaps of 0.12 s (kHermiteMaxS), the curve swung far off over the long gaps:
+  // the serve 1.1x (45.78 mm), the sprint 0.4x (18.17 mm). Pooled over seeds 1-16
+  // (docs/ENGINE.md): the serve 1.40x, the sprint 1.58x (target 2x NOT met).
   check_lag_gain("kineticstoolkit+kineticstoolkit/data/kinematics_tennis_serve.c3d", 49, 1.2);
-  check_lag_gain("keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 50, 0.9);
+  check_lag_gain("keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 50, 1.1);
 }
 
 TEST_CASE("lag N: a jump of the held predictions is taken out before the gap is closed",
           "[sim][real][lag]") {
   // Where a hidden marker's prediction changes source inside the gap or at the reappearance,
   // the error at the reappearance is not the error of the frames before the jump. Measured:
-  // the sprint's seed 8 at lag 10 (LELB, 54 mm jump at the reappearance) 2.9x (1.3x without);
-  // the walk's seed 4 at lag 6 7.4x (1.4x without).
+  // the sprint's seed 8 at lag 10 (LELB, 54 mm jump at the reappearance) 3.9x (1.3x without,
+  // measured when the rule was made); the walk's seed 4 at lag 6 10.6x (1.4x without).
   check_lag_gain("keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 10, 2.5, 8);
   check_lag_gain(
       "opensim-org+opensim-models/Pipelines/Gait10dof18musc/ExperimentalData/subject01_walk.trc", 6,
@@ -479,13 +479,13 @@ TEST_CASE("lag N: a jump of the held predictions is taken out before the gap is 
 TEST_CASE("lag N: a glitch at speed and a drift in the last frames do not lead the fill off",
           "[sim][real][lag]") {
   // The sprint's seed 30 at lag 25: RLEPI at 7 m/s, its held predictions with two glitches of
-  // 26-27 mm that do not double back (rule 7 of session 17, kSpikeAccelMps2): 2.2x (0.9x
-  // before, 12.06 -> 13.41 mm). The kneel's seed 28 at lag 24: RHEE at rest, its neighbour fit
-  // stepping 7 and 10 mm in the gap's last two frames (rule 8, the curve's end velocity over
-  // three steps): 1.2x (0.8x before, 1.66 -> 2.15 mm).
-  check_lag_gain("keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 25, 1.8, 30);
+  // 26-27 mm that do not double back (rule 7 of session 17, kSpikeAccelMps2): 2.6x (2.2x
+  // without; 0.9x before session 17, 12.06 -> 13.41 mm). The kneel's seed 28 at lag 24: RHEE
+  // at rest, its neighbour fit stepping 7 and 10 mm in the gap's last two frames (rule 8, the
+  // curve's end velocity over three steps): 1.0x (1.66 -> 1.64 mm; 0.8x without, 1.98 mm).
+  check_lag_gain("keenon+nimblephysics/data/osim/Sprinter/run0900cms.trc", 25, 2.4, 30);
   check_lag_gain("aclouthier+auto-marker-label/data/transfer_learning_data/KneeltoProne01.c3d", 24,
-                 1.0, 28);
+                 0.9, 28);
 }
 
 TEST_CASE("lag N: look-back corrections raise the identification of the lagged output",

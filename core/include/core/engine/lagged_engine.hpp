@@ -59,6 +59,21 @@ inline constexpr float kBigJumpMm = 15.0F;
 /// 0.78x -> 1.31x, the sprint 0.92x -> 1.29x, the kneel 2.55x -> 2.24x, the arm 2.51x ->
 /// 2.52x (0.2 s: the sprint 0.92x, the kneel 2.55x).
 inline constexpr float kHermiteMaxS = 0.12F;
+/// The two-sided neighbour fit (two_sided_fit) uses at most this many of the marker's
+/// constraint partners, the steadiest distances first.
+inline constexpr std::size_t kTwoSidedPartners = 8;
+/// Share of the two-sided neighbour fit in the held predictions it is blended into (the rest
+/// is the engine's real-time prediction, cleaned of spikes and jumps and smoothed). Pooled over
+/// fault seeds 1-32 (docs/ENGINE.md): 0.6 better than the predictions alone in all 22 pairs of
+/// case and seed range; 0.7 and 0.8 took the walk at lag 49 on seeds 17-32 from 1.13x to 1.13x
+/// and 1.08x; 1 (the fit alone) to 0.97x (neighbours across the knee fitted as one rigid body)
+/// and 6 of the 22 pairs below the predictions alone.
+inline constexpr float kTwoSidedShare = 0.6F;
+/// Rigid fits two_sided_fit may make in one step (two per gap frame): a gap closure that would
+/// exceed what is left keeps the held predictions alone. Bounds the step where many markers
+/// come back at once after long gaps (0.8 us per fit of 8 partners on the development host:
+/// 0.3 ms; the budget covers four gaps of 50 frames).
+inline constexpr std::size_t kTwoSidedFitsPerStep = 400;
 /// A held prediction whose deviation from its neighbours' midpoint means an acceleration above
 /// this (m/s^2: 100 g, beyond a marker on a body; 8 mm at 250 Hz, 200 mm at 50 Hz) is a glitch
 /// when it is off the course of the two samples before it too (remove_spikes). Pooled over
@@ -83,6 +98,9 @@ class LaggedEngine {
   [[nodiscard]] int emitted_point(std::size_t m) const noexcept { return emitted_points_[m]; }
   /// Held samples changed by label corrections since reset (look-back relabels).
   [[nodiscard]] std::uint64_t corrected_samples() const noexcept { return corrected_samples_; }
+  /// Gap closures since reset that carried the marker on its neighbours from both ends
+  /// (two_sided_fit).
+  [[nodiscard]] std::uint64_t two_sided_fills() const noexcept { return two_sided_fills_; }
 
  private:
   struct CandidatePoint {
@@ -111,6 +129,7 @@ class LaggedEngine {
                      const Vec3f& at_data) noexcept;
   Jump remove_jumps(std::size_t m, std::size_t late, std::size_t gap, const Vec3f& before,
                     const Vec3f& pred, const Vec3f& data, Vec3f* err) noexcept;
+  bool two_sided_fit(std::size_t m, std::size_t late, std::size_t gap, const Vec3f& data) noexcept;
   void emit(MarkerFrame& out) noexcept;
   [[nodiscard]] std::size_t slot_back(std::size_t k) const noexcept {
     return (head_ + kSlots - k) % kSlots;
@@ -134,6 +153,8 @@ class LaggedEngine {
   std::array<std::uint16_t, kMaxMarkers> late_back_{};
   std::array<MarkerSample, kMaxMarkers> late_replaced_{};
   std::uint64_t corrected_samples_ = 0;
+  std::size_t fits_left_ = 0;  // two_sided_fit's budget left in this step
+  std::uint64_t two_sided_fills_ = 0;
   std::size_t head_ = 0;   // slot of the newest frame
   std::size_t count_ = 0;  // frames held
   // Frames in the ring, held or already emitted (their measured samples still anchor a gap).
