@@ -65,9 +65,9 @@ inline constexpr std::size_t kTwoSidedPartners = 8;
 /// Share of the two-sided neighbour fit in the held predictions it is blended into (the rest
 /// is the engine's real-time prediction, cleaned of spikes and jumps and smoothed). Pooled over
 /// fault seeds 1-32 (docs/ENGINE.md): 0.6 better than the predictions alone in all 22 pairs of
-/// case and seed range; 0.7 and 0.8 took the walk at lag 49 on seeds 17-32 from 1.13x to 1.13x
-/// and 1.08x; 1 (the fit alone) to 0.97x (neighbours across the knee fitted as one rigid body)
-/// and 6 of the 22 pairs below the predictions alone.
+/// case and seed range; 0.7 left the walk at lag 49 on seeds 17-32 a little below them (1.133x
+/// -> 1.130x), 0.8 took it to 1.08x, 1 (the fit alone) to 0.97x (neighbours across the knee
+/// fitted as one rigid body) with 6 of the 22 pairs below the predictions alone.
 inline constexpr float kTwoSidedShare = 0.6F;
 /// Rigid fits two_sided_fit may make in one step (two per gap frame): a gap closure that would
 /// exceed what is left keeps the held predictions alone. Bounds the step where many markers
