@@ -11,7 +11,9 @@
 // cpu_clock_us is what the clock calls add to each such sample). The
 // benchmark's own time column is the mean (manual time). Frames continue the scene's motion, never
 // repeat. Not a test: nothing is asserted. Results: docs/ENGINE_COST.md
-// (scripts/measure-engine-cost). Usage: bench_engine [google benchmark flags];
+// (scripts/measure-engine-cost). The lagged_step cases time LaggedEngine::step at lag 50 (the
+// engine's step plus the lag's label corrections and gap closures) on the typical scene;
+// results: docs/ENGINE.md, "Lag N". Usage: bench_engine [google benchmark flags];
 // GAPLESS_BENCH_FRAMES=N overrides the timed frames of the typical cases (default 10000;
 // adversarial cases use a fifth of it).
 #include <benchmark/benchmark.h>
@@ -25,6 +27,7 @@
 #include <vector>
 
 #include "core/engine/engine.hpp"
+#include "core/engine/lagged_engine.hpp"
 #include "scenes.hpp"
 
 namespace {
@@ -49,20 +52,32 @@ std::size_t timed_frames(const Case& c) {
 
 void run_case(benchmark::State& state, const Case& c) {
   const host_sim::SyntheticScene scene(bench_engine::input_options(c));
-  auto engine = std::make_unique<core::engine::Engine>();
-  if (engine->configure(bench_engine::model_for(c), core::engine::EngineConfig{}) !=
-      core::Status::kOk) {
+  auto lagged = std::make_unique<core::engine::LaggedEngine>();
+  auto plain = std::make_unique<core::engine::Engine>();
+  const core::Status configured =
+      c.lag > 0 ? lagged->configure(bench_engine::model_for(c), core::engine::EngineConfig{}, c.lag)
+                : plain->configure(bench_engine::model_for(c), core::engine::EngineConfig{});
+  if (configured != core::Status::kOk) {
     state.SkipWithError("engine configure failed");
     return;
   }
+  const core::engine::Engine* engine = c.lag > 0 ? &lagged->engine() : plain.get();
   auto in = std::make_unique<core::PointFrame>();
   auto out = std::make_unique<core::MarkerFrame>();
+  // The lag's step emits a frame once it holds more than `lag` (the output of frame f - lag).
+  const auto step = [&]() {
+    if (c.lag > 0) {
+      (void)lagged->step(*in, *out);
+    } else {
+      plain->step(*in, *out);
+    }
+  };
   std::uint64_t f = 0;
   double first_us = 0.0;  // the first step: nothing tracked yet, identification from scratch
   for (; f < bench_engine::kWarmupFrames; ++f) {
     scene.frame(f, *in);
     const auto t0 = std::chrono::steady_clock::now();
-    engine->step(*in, *out);
+    step();
     if (f == 0) {
       first_us =
           std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
@@ -90,7 +105,7 @@ void run_case(benchmark::State& state, const Case& c) {
     points += static_cast<double>(in->points.size());
     const std::int64_t c0 = thread_cpu_ns();
     const auto t0 = std::chrono::steady_clock::now();
-    engine->step(*in, *out);
+    step();
     const auto t1 = std::chrono::steady_clock::now();
     const std::int64_t c1 = thread_cpu_ns();
     benchmark::DoNotOptimize(out->markers.size());
@@ -136,8 +151,9 @@ void run_case(benchmark::State& state, const Case& c) {
 }
 
 void register_case(const Case& c) {
-  const std::string name = "engine_step/" + c.kind + "/" + std::to_string(c.markers) + "m/" +
-                           std::to_string(c.ghosts) + "g";
+  const std::string name = (c.lag > 0 ? "lagged_step/" : "engine_step/") + c.kind + "/" +
+                           std::to_string(c.markers) + "m/" + std::to_string(c.ghosts) + "g" +
+                           (c.lag > 0 ? "/lag" + std::to_string(c.lag) : std::string());
   benchmark::RegisterBenchmark(name.c_str(), [c](benchmark::State& s) { run_case(s, c); })
       ->Iterations(static_cast<benchmark::IterationCount>(timed_frames(c)))
       ->UseManualTime()
@@ -156,6 +172,9 @@ int main(int argc, char** argv) {
   register_case({"packed", 64, 16});
   register_case({"packed", 128, 64});
   register_case({"mismatch", 64, 16});
+  for (std::size_t m : {32U, 64U, 128U}) {
+    register_case({"typical", m, 16, 50});
+  }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) {
     return 1;

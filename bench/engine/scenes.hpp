@@ -25,6 +25,7 @@ struct Case {
   std::string kind;  // typical, anonymous, packed, mismatch
   std::size_t markers = 64;
   std::size_t ghosts = 16;
+  int lag = 0;  // > 0: core::engine::LaggedEngine at this lag (bench_engine only)
 };
 
 inline host_sim::SceneOptions input_options(const Case& c) {
