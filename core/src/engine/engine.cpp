@@ -629,6 +629,10 @@ dsp::RigidFitResult robust_fit(const Vec3f* ref, const Vec3f* obs, std::size_t c
 
 }  // namespace
 
+float Engine::neighbour_weight(float std_mm) const noexcept {
+  return 1.0F / (std_mm * std_mm + 2.0F * model_.noise_mm * model_.noise_mm + kMinWeightStd2Mm2);
+}
+
 bool Engine::rigid_prediction(std::size_t m, Vec3f* pos, float* err) const noexcept {
   const int c = cluster_of_[m];
   if (c < 0) {
@@ -679,7 +683,6 @@ bool Engine::neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const n
   // shank fitted evenly to its own rear marker and four upper-body markers a metre away
   // followed the trunk (L.Shank.Front, 38 mm off within 0.1 s).
   std::array<float, kMaxNeighbors> w{};
-  const float spread2 = 2.0F * model_.noise_mm * model_.noise_mm;
   float wsum = 0.0F;
   std::size_t n = 0;
   for (std::size_t k = 0; k < adj_[m].size(); ++k) {
@@ -687,8 +690,7 @@ bool Engine::neighbour_prediction(std::size_t m, Vec3f* pos, float* err) const n
     if (p >= 0 && (t.nsnap_mask & (1U << k)) != 0U) {
       ref[n] = t.nsnap_mm[k];
       obs[n] = pts_[static_cast<std::size_t>(p)];
-      const float sd = adj_[m][k].std_mm;
-      w[n] = 1.0F / (sd * sd + spread2 + kMinWeightStd2Mm2);
+      w[n] = neighbour_weight(adj_[m][k].std_mm);
       wsum += w[n];
       ++n;
     }

@@ -14,9 +14,6 @@ float ramp(std::size_t gap, std::size_t j) noexcept {
   return static_cast<float>(gap + 1 - j) / static_cast<float>(gap + 1);
 }
 
-// Keeps a partner's weight finite for a noiseless model (mm^2; as the engine's neighbour fit).
-constexpr float kMinWeightStd2Mm2 = 1.0e-6F;
-
 // The same from `from` frames back (a jump inside the gap) to the reappearance, 0 before.
 float ramp_from(std::size_t from, std::size_t j) noexcept {
   return j <= from ? ramp(from, j) : 0.0F;
@@ -399,29 +396,25 @@ bool LaggedEngine::two_sided_fit(std::size_t m, std::size_t late, std::size_t ga
   // error at the reappearance shrinks by the same share before the correction. The real-time fits
   // carry the start only (the engine has no later frame), so their error grows over the gap
   // wherever the partners do not move rigidly with the marker (skin, a joint between them).
-  // The partners: up to kTwoSidedPartners with the smallest distance std, weighted by
-  // 1 / (std^2 + 2 noise^2) as the engine's neighbour fit is; every gap frame needs three of
-  // them measured and a fit, or the held predictions stay as they are (as they do when the
-  // step's budget of kTwoSidedFitsPerStep fits cannot cover the gap).
+  // The partners: up to kTwoSidedPartners of the engine's constraint neighbours with the
+  // smallest distance std, weighted as the engine's neighbour fit weights them; every gap frame
+  // needs three of them measured and a fit, or the held predictions stay as they are (as they do
+  // when the step's budget of kTwoSidedFitsPerStep fits cannot cover the gap).
   const std::size_t kb = late + gap + 1;  // the measured sample before the gap
-  const MarkerModel& model = engine_.model();
   const auto measured = [&](std::size_t u, std::size_t k) {
     return ring_[slot_back(k)].markers[u].state == MarkerState::kMeasured;
   };
   std::array<std::size_t, kTwoSidedPartners> partner{};
   std::array<float, kTwoSidedPartners> std_mm{};
   std::size_t np = 0;
-  for (const DistanceConstraint& c : model.constraints) {
-    if (c.a != m && c.b != m) {
-      continue;
-    }
-    const std::size_t u = c.a == m ? c.b : c.a;
+  for (const Engine::Neighbor& nb : engine_.neighbours(m)) {
+    const std::size_t u = nb.other;
     if (!measured(u, kb) || !measured(u, late)) {
       continue;
     }
     // Insertion into the partners sorted by std (the steadiest kTwoSidedPartners kept).
     std::size_t at = np;
-    while (at > 0 && std_mm[at - 1] > c.std_mm) {
+    while (at > 0 && std_mm[at - 1] > nb.std_mm) {
       --at;
     }
     if (at >= kTwoSidedPartners) {
@@ -432,7 +425,7 @@ bool LaggedEngine::two_sided_fit(std::size_t m, std::size_t late, std::size_t ga
       std_mm[i] = std_mm[i - 1];
     }
     partner[at] = u;
-    std_mm[at] = c.std_mm;
+    std_mm[at] = nb.std_mm;
     np = std::min(np + 1, kTwoSidedPartners);
   }
   if (np < 3 || 2 * gap > fits_left_) {
@@ -443,11 +436,10 @@ bool LaggedEngine::two_sided_fit(std::size_t m, std::size_t late, std::size_t ga
   std::array<Vec3f, kTwoSidedPartners> at_end{};
   std::array<Vec3f, kTwoSidedPartners> now{};
   std::array<float, kTwoSidedPartners> weight{};
-  const float noise2 = model.noise_mm * model.noise_mm;
   for (std::size_t i = 0; i < np; ++i) {
     at_start[i] = held_mm(partner[i], kb);
     at_end[i] = held_mm(partner[i], late);
-    weight[i] = 1.0F / (std_mm[i] * std_mm[i] + 2.0F * noise2 + kMinWeightStd2Mm2);
+    weight[i] = engine_.neighbour_weight(std_mm[i]);
   }
   const Vec3f start = held_mm(m, kb);
   std::array<Vec3f, kSlots> fit{};

@@ -222,6 +222,30 @@ class Engine {
   /// of the pair (a, b) see a and b exchanged than see them right (measured samples only).
   [[nodiscard]] int mirror_balance(const MarkerFrame& frame, std::size_t a,
                                    std::size_t b) const noexcept;
+  /// A distance constraint as seen from one of its markers (the other one, its statistics
+  /// and tolerances as the step checks them).
+  struct Neighbor {
+    MarkerIndex other = 0;
+    float mean_mm = 0.0F;
+    float std_mm = 0.0F;
+    float tol_mm = 0.0F;  // from std and noise: tight or loose (kTightTolMm)
+    // The tolerance below and above the mean: tol_mm, or out to the learned range where it
+    // reaches farther (a distance's heavy tail).
+    float tol_lo_mm = 0.0F;
+    float tol_hi_mm = 0.0F;
+    /// The distance d's deviation from the mean in tolerances of its side.
+    [[nodiscard]] float misfit(float d) const noexcept {
+      return (d - mean_mm) / (d < mean_mm ? tol_lo_mm : tol_hi_mm);
+    }
+  };
+  /// Marker m's constraint neighbours (at most kMaxNeighbors, the steadiest distances).
+  [[nodiscard]] const FixedVector<Neighbor, kMaxNeighbors>& neighbours(
+      std::size_t m) const noexcept {
+    return adj_[m];
+  }
+  /// Weight of a neighbour whose distance to the marker has this std in a rigid fit of the
+  /// neighbours: 1 / (std^2 + 2 noise^2), finite for a noiseless model.
+  [[nodiscard]] float neighbour_weight(float std_mm) const noexcept;
   /// Totals since reset.
   [[nodiscard]] std::uint64_t frames() const noexcept { return frames_; }
   [[nodiscard]] std::uint64_t scratch_runs() const noexcept { return scratch_runs_; }
@@ -287,21 +311,6 @@ class Engine {
     int point = -1;  // this frame
     bool alive = false;
   };
-  struct Neighbor {
-    MarkerIndex other = 0;
-    float mean_mm = 0.0F;
-    float std_mm = 0.0F;
-    float tol_mm = 0.0F;  // from std and noise: tight or loose (kTightTolMm)
-    // The tolerance below and above the mean: tol_mm, or out to the learned range where it
-    // reaches farther (a distance's heavy tail).
-    float tol_lo_mm = 0.0F;
-    float tol_hi_mm = 0.0F;
-    /// The distance d's deviation from the mean in tolerances of its side.
-    [[nodiscard]] float misfit(float d) const noexcept {
-      return (d - mean_mm) / (d < mean_mm ? tol_lo_mm : tol_hi_mm);
-    }
-  };
-
   void time_update(int advance) noexcept;
   void own_prediction(Track& t, int advance) noexcept;
   void associate(const std::int16_t* rows, std::size_t nrows, bool use_pred) noexcept;
